@@ -1,0 +1,164 @@
+//! Equations of motion about the system centre of mass C and attitude kinematics relative to
+//! the orbital frame.
+//!
+//! State `y = [λ0, λ1, λ2, λ3, ωx, ωy, ωz]`: Λ takes O into B (scalar first), ω is the absolute
+//! angular velocity of B in B axes [rad/s].
+//!
+//! * Dynamics (paper eq. 3, corrected): `Θ^C ω̇ + Θ̇^C ω + ω × (Θ^C ω + K_r^C) + K̇_r^C = m^C`.
+//! * Kinematics (eq. 4): `2Λ̇ = Λ ∘ ω̃ + k Λ (1 − |Λ|²)`, `ω̃ = ω − ω_O^B`,
+//!   `ω_O^B = ω_o · (second row of R(Λ))` (eq. 5).
+
+use crate::error::CoreError;
+use crate::integrate::OdeSystem;
+use crate::mass::{Carrier, MassPropsProvider, SystemProps};
+use crate::math::{dcm_from_quat, dcm_row2, quat_normalized, Quat};
+use crate::orbit::CircularOrbit;
+use nalgebra::{Matrix3, Vector3};
+
+/// Dimension of the state vector.
+pub const STATE_DIM: usize = 7;
+
+/// External torque about C in B axes [N m]; the hook for gravity gradient, control, etc.
+pub trait TorqueModel: Send + Sync {
+    /// Torque at time `t_s` for attitude `q_ob` (O→B) and body rate `omega_b`.
+    fn torque_b_nm(&self, t_s: f64, q_ob: &Quat, omega_b: &Vector3<f64>, props: &SystemProps) -> Vector3<f64>;
+}
+
+/// A torque constant in body axes.
+#[derive(Debug, Clone, Copy)]
+pub struct ConstantBodyTorque(pub Vector3<f64>);
+
+impl TorqueModel for ConstantBodyTorque {
+    fn torque_b_nm(&self, _t: f64, _q: &Quat, _w: &Vector3<f64>, _p: &SystemProps) -> Vector3<f64> {
+        self.0
+    }
+}
+
+/// Two-entry cache of the aggregated mass properties keyed by the exact stage time: RK4 asks
+/// for t, t + h/2 (twice) and t + h, and the next step starts where this one ended, so each
+/// distinct time is evaluated once.
+#[derive(Debug, Clone, Copy)]
+struct PropsCache {
+    t: [f64; 2],
+    p: [Option<SystemProps>; 2],
+    oldest: usize,
+    evals: u64,
+}
+
+/// The attitude equations of motion of a carrier with carried bodies `P`.
+pub struct AttitudeDynamics<P: MassPropsProvider> {
+    /// The carrier rigid body.
+    pub carrier: Carrier,
+    /// The carried bodies of prescribed variable geometry.
+    pub bodies: P,
+    /// The orbit defining O.
+    pub orbit: CircularOrbit,
+    /// Norm-correction gain k [1/s].
+    pub norm_gain_per_s: f64,
+    /// Optional external torque (zero when `None`).
+    pub torque: Option<Box<dyn TorqueModel>>,
+    cache: PropsCache,
+}
+
+impl<P: MassPropsProvider> AttitudeDynamics<P> {
+    /// Assemble the equations of motion.
+    pub fn new(carrier: Carrier, bodies: P, orbit: CircularOrbit, norm_gain_per_s: f64) -> Self {
+        AttitudeDynamics {
+            carrier,
+            bodies,
+            orbit,
+            norm_gain_per_s,
+            torque: None,
+            cache: PropsCache { t: [f64::NAN; 2], p: [None; 2], oldest: 0, evals: 0 },
+        }
+    }
+
+    /// Aggregated system mass properties at `t_s` (uncached).
+    pub fn system_props(&self, t_s: f64) -> Result<SystemProps, CoreError> {
+        SystemProps::aggregate(&self.carrier, &self.bodies.mass_props(t_s), t_s)
+    }
+
+    /// Number of distinct mass-property evaluations so far.
+    pub fn props_evals(&self) -> u64 {
+        self.cache.evals
+    }
+
+    #[inline]
+    fn cached_props(&mut self, t_s: f64) -> Result<SystemProps, CoreError> {
+        let c = &mut self.cache;
+        for i in 0..2 {
+            if c.t[i] == t_s {
+                if let Some(p) = c.p[i] {
+                    return Ok(p);
+                }
+            }
+        }
+        let p = SystemProps::aggregate(&self.carrier, &self.bodies.mass_props(t_s), t_s)?;
+        let c = &mut self.cache;
+        let slot = c.oldest;
+        c.t[slot] = t_s;
+        c.p[slot] = Some(p);
+        c.oldest = 1 - slot;
+        c.evals += 1;
+        Ok(p)
+    }
+
+    /// Total angular momentum about C in N components [kg m²/s].
+    pub fn angular_momentum_n(&self, t_s: f64, y: &[f64; STATE_DIM], props: &SystemProps) -> Vector3<f64> {
+        let q = quat_normalized(&[y[0], y[1], y[2], y[3]]);
+        let w = Vector3::new(y[4], y[5], y[6]);
+        let h_b = props.theta_kgm2 * w + props.kr_kgm2_s;
+        self.orbit.dcm_no(t_s) * (dcm_from_quat(&q) * h_b)
+    }
+
+    /// Initial state from Λ(0) and the rate relative to O in B axes.
+    pub fn initial_state(&self, q_ob: Quat, rate_rel_b: Vector3<f64>) -> [f64; STATE_DIM] {
+        let q = quat_normalized(&q_ob);
+        let w = rate_rel_b + self.orbit.rate_rad_s * dcm_row2(&q);
+        [q[0], q[1], q[2], q[3], w.x, w.y, w.z]
+    }
+}
+
+/// `ω̇ = (Θ^C)⁻¹ (m − Θ̇^C ω − ω × (Θ^C ω + K_r^C) − K̇_r^C)`.
+#[inline]
+pub fn omega_dot(p: &SystemProps, w: &Vector3<f64>, torque: &Vector3<f64>) -> Vector3<f64> {
+    let h = p.theta_kgm2 * w + p.kr_kgm2_s;
+    let rhs = torque - p.theta_dot_kgm2_s * w - w.cross(&h) - p.kr_dot_kgm2_s2;
+    p.theta_inv * rhs
+}
+
+impl<P: MassPropsProvider> OdeSystem<STATE_DIM> for AttitudeDynamics<P> {
+    type Error = CoreError;
+
+    #[inline]
+    fn rhs(&mut self, t: f64, y: &[f64; STATE_DIM], dy: &mut [f64; STATE_DIM]) -> Result<(), CoreError> {
+        let p = self.cached_props(t)?;
+        let q: Quat = [y[0], y[1], y[2], y[3]];
+        let w = Vector3::new(y[4], y[5], y[6]);
+        let tq = match &self.torque {
+            None => Vector3::zeros(),
+            Some(m) => m.torque_b_nm(t, &q, &w, &p),
+        };
+        let wd = omega_dot(&p, &w, &tq);
+        let wo = self.orbit.rate_rad_s * dcm_row2(&q);
+        let wr = w - wo;
+        // Λ ∘ (0, ω̃)
+        let (q0, qv) = (q[0], Vector3::new(q[1], q[2], q[3]));
+        let prod_s = -qv.dot(&wr);
+        let prod_v = q0 * wr + qv.cross(&wr);
+        let corr = self.norm_gain_per_s * (1.0 - (q0 * q0 + qv.norm_squared()));
+        dy[0] = 0.5 * (prod_s + corr * q0);
+        dy[1] = 0.5 * (prod_v.x + corr * q[1]);
+        dy[2] = 0.5 * (prod_v.y + corr * q[2]);
+        dy[3] = 0.5 * (prod_v.z + corr * q[3]);
+        dy[4] = wd.x;
+        dy[5] = wd.y;
+        dy[6] = wd.z;
+        Ok(())
+    }
+}
+
+/// Convenience: diagonal matrix from principal moments.
+pub fn diag(v: [f64; 3]) -> Matrix3<f64> {
+    Matrix3::from_diagonal(&Vector3::new(v[0], v[1], v[2]))
+}

@@ -1,0 +1,238 @@
+//! Mass properties of the carrier and of the carried bodies of prescribed variable geometry,
+//! and their aggregation about the moving system centre of mass C.
+//!
+//! Every carried body reports, about the carrier's centre of mass C1 and in B components, its
+//! mass, first moment `Σ m r'`, inertia tensor, the angular momentum of its motion relative to B,
+//! and their exact time derivatives taken in B ([`MassProps`]). [`SystemProps::aggregate`] sums
+//! them once per evaluation time.
+
+pub mod law;
+pub mod ring;
+
+use crate::error::CoreError;
+use nalgebra::{Cholesky, Matrix3, Vector3};
+
+/// Mass properties of one carried body about C1, B components, SI units.
+/// All derivatives are time derivatives taken in the carrier frame B.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MassProps {
+    /// Mass [kg] (constant: mass moves between parts of a body, never leaves it).
+    pub mass_kg: f64,
+    /// First moment `Σ m r'` about C1 [kg m].
+    pub first_moment_kgm: Vector3<f64>,
+    /// Its first time derivative [kg m/s]: the body's momentum relative to B.
+    pub first_moment_dot_kgm_s: Vector3<f64>,
+    /// Its second time derivative [kg m/s²].
+    pub first_moment_ddot_kgm_s2: Vector3<f64>,
+    /// Inertia tensor about C1 [kg m²] (off-diagonals are tensor entries, −Σ m x y).
+    pub inertia_kgm2: Matrix3<f64>,
+    /// Its time derivative [kg m²/s].
+    pub inertia_dot_kgm2_s: Matrix3<f64>,
+    /// Angular momentum of the motion relative to B, about C1 [kg m²/s] (`K_r^{C1}`).
+    pub h_rel_kgm2_s: Vector3<f64>,
+    /// Its time derivative [kg m²/s²].
+    pub h_rel_dot_kgm2_s2: Vector3<f64>,
+}
+
+impl MassProps {
+    /// A massless, motionless body.
+    pub fn zero() -> Self {
+        MassProps {
+            mass_kg: 0.0,
+            first_moment_kgm: Vector3::zeros(),
+            first_moment_dot_kgm_s: Vector3::zeros(),
+            first_moment_ddot_kgm_s2: Vector3::zeros(),
+            inertia_kgm2: Matrix3::zeros(),
+            inertia_dot_kgm2_s: Matrix3::zeros(),
+            h_rel_kgm2_s: Vector3::zeros(),
+            h_rel_dot_kgm2_s2: Vector3::zeros(),
+        }
+    }
+
+    /// Sum of two bodies' properties (all quantities are additive about the same point).
+    pub fn add(&self, o: &MassProps) -> MassProps {
+        MassProps {
+            mass_kg: self.mass_kg + o.mass_kg,
+            first_moment_kgm: self.first_moment_kgm + o.first_moment_kgm,
+            first_moment_dot_kgm_s: self.first_moment_dot_kgm_s + o.first_moment_dot_kgm_s,
+            first_moment_ddot_kgm_s2: self.first_moment_ddot_kgm_s2 + o.first_moment_ddot_kgm_s2,
+            inertia_kgm2: self.inertia_kgm2 + o.inertia_kgm2,
+            inertia_dot_kgm2_s: self.inertia_dot_kgm2_s + o.inertia_dot_kgm2_s,
+            h_rel_kgm2_s: self.h_rel_kgm2_s + o.h_rel_kgm2_s,
+            h_rel_dot_kgm2_s2: self.h_rel_dot_kgm2_s2 + o.h_rel_dot_kgm2_s2,
+        }
+    }
+}
+
+/// Scalar outputs a carried body offers for the time series (ring: drum angle, ring tape length,
+/// ring radius). Bodies without such quantities report zeros.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DeploymentState {
+    /// Drum angle `psi_drum` [rad].
+    pub psi_rad: f64,
+    /// Tape length in the ring [m].
+    pub s_m: f64,
+    /// Ring radius [m].
+    pub rk_m: f64,
+}
+
+/// A carried body whose geometry is a prescribed function of time.
+pub trait MassPropsProvider: Send + Sync {
+    /// Short name for messages.
+    fn name(&self) -> &str;
+    /// Mass properties at time `t_s` (a pure function of time).
+    fn mass_props(&self, t_s: f64) -> MassProps;
+    /// Times where the prescribed motion is less smooth; adaptive integrators step onto them.
+    fn breakpoints_s(&self) -> Vec<f64> {
+        Vec::new()
+    }
+    /// Quantities for the output table.
+    fn deployment_state(&self, _t_s: f64) -> DeploymentState {
+        DeploymentState::default()
+    }
+}
+
+/// No carried bodies: the spacecraft is a rigid body of fixed geometry.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoBodies;
+
+impl MassPropsProvider for NoBodies {
+    fn name(&self) -> &str {
+        "none"
+    }
+    fn mass_props(&self, _t_s: f64) -> MassProps {
+        MassProps::zero()
+    }
+}
+
+impl<P: MassPropsProvider> MassPropsProvider for Vec<P> {
+    fn name(&self) -> &str {
+        "bodies"
+    }
+    fn mass_props(&self, t_s: f64) -> MassProps {
+        self.iter().fold(MassProps::zero(), |acc, b| acc.add(&b.mass_props(t_s)))
+    }
+    fn breakpoints_s(&self) -> Vec<f64> {
+        let mut v: Vec<f64> = self.iter().flat_map(|b| b.breakpoints_s()).collect();
+        v.sort_by(|a, b| a.total_cmp(b));
+        v
+    }
+    fn deployment_state(&self, t_s: f64) -> DeploymentState {
+        self.first().map(|b| b.deployment_state(t_s)).unwrap_or_default()
+    }
+}
+
+/// The carrier rigid body (bus plus drum, without tape), origin C1 at its centre of mass.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Carrier {
+    /// Mass [kg].
+    pub mass_kg: f64,
+    /// Inertia tensor about C1 in B [kg m²].
+    pub inertia_kgm2: Matrix3<f64>,
+}
+
+/// Mass properties of the whole system about its centre of mass C, B components.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SystemProps {
+    /// Total mass M [kg].
+    pub mass_kg: f64,
+    /// Position of C relative to C1 [m].
+    pub r_c_m: Vector3<f64>,
+    /// Velocity of C relative to B [m/s] (`d r_C / dt` in B).
+    pub v_c_m_s: Vector3<f64>,
+    /// Acceleration of C relative to B [m/s²].
+    pub a_c_m_s2: Vector3<f64>,
+    /// Inertia tensor about C1 (carrier + bodies) [kg m²].
+    pub theta_c1_kgm2: Matrix3<f64>,
+    /// Inertia tensor about C, `Θ^C` [kg m²].
+    pub theta_kgm2: Matrix3<f64>,
+    /// `dΘ^C/dt` in B [kg m²/s].
+    pub theta_dot_kgm2_s: Matrix3<f64>,
+    /// `(Θ^C)⁻¹` [1/(kg m²)].
+    pub theta_inv: Matrix3<f64>,
+    /// Relative angular momentum about C, `K_r^C` [kg m²/s].
+    pub kr_kgm2_s: Vector3<f64>,
+    /// `dK_r^C/dt` in B [kg m²/s²].
+    pub kr_dot_kgm2_s2: Vector3<f64>,
+}
+
+impl SystemProps {
+    /// Aggregate the carrier and the carried bodies' properties about the system centre of mass:
+    ///
+    /// * `M r_C = Σ m r'` (the carrier sits at C1), `v_C`, `a_C` its exact derivatives;
+    /// * `Θ^C = Θ^{C1} − M (|r_C|² E − r_C r_Cᵀ)` (parallel axes);
+    /// * `K_r^C = K_r^{C1} − M r_C × v_C` and `K̇_r^C = K̇_r^{C1} − M r_C × a_C`.
+    pub fn aggregate(carrier: &Carrier, bodies: &MassProps, t_s: f64) -> Result<Self, CoreError> {
+        let m = carrier.mass_kg + bodies.mass_kg;
+        let r = bodies.first_moment_kgm / m;
+        let v = bodies.first_moment_dot_kgm_s / m;
+        let a = bodies.first_moment_ddot_kgm_s2 / m;
+        let theta_c1 = carrier.inertia_kgm2 + bodies.inertia_kgm2;
+        let e = Matrix3::identity();
+        let theta = theta_c1 - m * (r.dot(&r) * e - r * r.transpose());
+        let theta_dot = bodies.inertia_dot_kgm2_s
+            - m * (2.0 * r.dot(&v) * e - v * r.transpose() - r * v.transpose());
+        let kr = bodies.h_rel_kgm2_s - m * r.cross(&v);
+        let kr_dot = bodies.h_rel_dot_kgm2_s2 - m * r.cross(&a);
+        if !(theta.iter().all(|x| x.is_finite()) && theta_dot.iter().all(|x| x.is_finite())) {
+            return Err(CoreError::NonFinite { what: "inertia tensor", t_s });
+        }
+        if !(kr.iter().all(|x| x.is_finite()) && kr_dot.iter().all(|x| x.is_finite())) {
+            return Err(CoreError::NonFinite { what: "relative angular momentum", t_s });
+        }
+        let theta_inv = Cholesky::new(theta)
+            .map(|c| c.inverse())
+            .ok_or(CoreError::SingularInertia { t_s })?;
+        Ok(SystemProps {
+            mass_kg: m,
+            r_c_m: r,
+            v_c_m_s: v,
+            a_c_m_s2: a,
+            theta_c1_kgm2: theta_c1,
+            theta_kgm2: theta,
+            theta_dot_kgm2_s: theta_dot,
+            theta_inv,
+            kr_kgm2_s: kr,
+            kr_dot_kgm2_s2: kr_dot,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two point masses on a rod: the aggregate about C must equal the direct sum about C.
+    #[test]
+    fn parallel_axis_matches_direct_sum_about_centre_of_mass() {
+        let carrier = Carrier { mass_kg: 2.0, inertia_kgm2: Matrix3::from_diagonal(&Vector3::new(1.0, 2.0, 3.0)) };
+        // body: point mass 0.5 kg at p = (1, 2, -1) moving with v = (0.3, 0, 0.1)
+        let (mb, p, v) = (0.5, Vector3::new(1.0, 2.0, -1.0), Vector3::new(0.3, 0.0, 0.1));
+        let e = Matrix3::identity();
+        let body = MassProps {
+            mass_kg: mb,
+            first_moment_kgm: mb * p,
+            first_moment_dot_kgm_s: mb * v,
+            first_moment_ddot_kgm_s2: Vector3::zeros(),
+            inertia_kgm2: mb * (p.dot(&p) * e - p * p.transpose()),
+            inertia_dot_kgm2_s: mb * (2.0 * p.dot(&v) * e - v * p.transpose() - p * v.transpose()),
+            h_rel_kgm2_s: mb * p.cross(&v),
+            h_rel_dot_kgm2_s2: Vector3::zeros(),
+        };
+        let s = SystemProps::aggregate(&carrier, &body, 0.0).unwrap();
+        let m = 2.5;
+        let rc = mb * p / m;
+        assert!((s.r_c_m - rc).norm() < 1e-15);
+        // direct: carrier at 0 with velocity 0, body at p with velocity v, about C
+        let (d0, d1) = (-rc, p - rc);
+        let vc = mb * v / m;
+        let (u0, u1) = (-vc, v - vc);
+        let theta_direct = carrier.inertia_kgm2
+            + 2.0 * (d0.dot(&d0) * e - d0 * d0.transpose())
+            + mb * (d1.dot(&d1) * e - d1 * d1.transpose());
+        let kr_direct = 2.0 * d0.cross(&u0) + mb * d1.cross(&u1);
+        assert!((s.theta_kgm2 - theta_direct).abs().max() < 1e-14);
+        assert!((s.kr_kgm2_s - kr_direct).norm() < 1e-15);
+        assert!((s.theta_inv * s.theta_kgm2 - e).abs().max() < 1e-14);
+    }
+}

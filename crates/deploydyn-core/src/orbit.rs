@@ -1,0 +1,74 @@
+//! Circular orbit defining the orbital frame O in the inertial frame N.
+//!
+//! O: x along the orbital velocity, y along the orbit normal, z = x × y along the local vertical
+//! (zenith). With RAAN Ω, inclination i and argument of latitude `u = u0 + ω_o t`:
+//! `r̂ = (cosΩ cos u − sinΩ sin u cos i, sinΩ cos u + cosΩ sin u cos i, sin u sin i)`,
+//! `ĥ = (sinΩ sin i, −cosΩ sin i, cos i)`, `v̂ = ĥ × r̂`; the O→N matrix has columns (v̂, ĥ, r̂).
+
+use nalgebra::{Matrix3, Vector3};
+
+/// Earth's gravitational parameter [m³/s²].
+pub const MU_EARTH_M3_S2: f64 = 3.986004418e14;
+/// Earth's equatorial radius [m].
+pub const R_EARTH_M: f64 = 6378137.0;
+
+/// A circular orbit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CircularOrbit {
+    /// Orbital rate ω_o [rad/s].
+    pub rate_rad_s: f64,
+    /// RAAN Ω [rad].
+    pub raan_rad: f64,
+    /// Inclination i [rad].
+    pub inclination_rad: f64,
+    /// Argument of latitude at t = 0 [rad].
+    pub arg_latitude0_rad: f64,
+    sin_cos_raan: (f64, f64),
+    sin_cos_inc: (f64, f64),
+}
+
+impl CircularOrbit {
+    /// Orbit at `altitude_m` above the equatorial radius (angles in radians).
+    pub fn new(altitude_m: f64, raan_rad: f64, inclination_rad: f64, arg_latitude0_rad: f64) -> Self {
+        let r = R_EARTH_M + altitude_m;
+        CircularOrbit {
+            rate_rad_s: (MU_EARTH_M3_S2 / (r * r * r)).sqrt(),
+            raan_rad,
+            inclination_rad,
+            arg_latitude0_rad,
+            sin_cos_raan: raan_rad.sin_cos(),
+            sin_cos_inc: inclination_rad.sin_cos(),
+        }
+    }
+
+    /// O→N rotation matrix at `t_s`: `v_N = dcm_no v_O`.
+    pub fn dcm_no(&self, t_s: f64) -> Matrix3<f64> {
+        let (so, co) = self.sin_cos_raan;
+        let (si, ci) = self.sin_cos_inc;
+        let (su, cu) = (self.arg_latitude0_rad + self.rate_rad_s * t_s).sin_cos();
+        let r = Vector3::new(co * cu - so * su * ci, so * cu + co * su * ci, su * si);
+        let h = Vector3::new(so * si, -co * si, ci);
+        let v = h.cross(&r);
+        Matrix3::from_columns(&[v, h, r])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The frame is orthonormal and right-handed, and turns about its y axis at ω_o.
+    #[test]
+    fn orbital_frame_turns_about_orbit_normal() {
+        let o = CircularOrbit::new(600e3, 0.3, 1.0, 0.2);
+        let (a, b) = (o.dcm_no(100.0), o.dcm_no(100.0 + 1e-3));
+        assert!((a.transpose() * a - Matrix3::identity()).abs().max() < 1e-15);
+        assert!((a.determinant() - 1.0).abs() < 1e-15);
+        // dA/dt = A [ω_O]× with ω_O = (0, ω_o, 0) in O
+        let dadt = (b - o.dcm_no(100.0 - 1e-3)) / 2e-3;
+        let w = Matrix3::new(0.0, 0.0, o.rate_rad_s, 0.0, 0.0, 0.0, -o.rate_rad_s, 0.0, 0.0);
+        assert!((dadt - a * w).abs().max() < 1e-10);
+        // period of a 600 km orbit: 5801 s
+        assert!((std::f64::consts::TAU / o.rate_rad_s - 5801.0).abs() < 2.0);
+    }
+}
