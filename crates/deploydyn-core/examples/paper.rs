@@ -2,7 +2,13 @@
 use deploydyn_core::{run, ScenarioSpec};
 
 fn main() {
-    let spec = ScenarioSpec::paper();
+    let mut spec = ScenarioSpec::paper();
+    if let Some(m) = std::env::args().nth(1) {
+        spec.simulation.method = m;
+    }
+    if let Some(r) = std::env::args().nth(2) {
+        spec.simulation.rtol = r.parse().unwrap();
+    }
     let out = run(&spec, true).expect("paper scenario is valid");
     let s = &out.summary;
     println!("status           {}", s.status.as_str());

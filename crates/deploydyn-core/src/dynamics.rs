@@ -39,8 +39,9 @@ impl TorqueModel for ConstantBodyTorque {
 /// distinct time is evaluated once.
 #[derive(Debug, Clone, Copy)]
 struct PropsCache {
+    /// Times of the two slots; NaN marks an empty slot (NaN equals nothing).
     t: [f64; 2],
-    p: [Option<SystemProps>; 2],
+    p: [SystemProps; 2],
     oldest: usize,
     evals: u64,
 }
@@ -69,7 +70,7 @@ impl<P: MassPropsProvider> AttitudeDynamics<P> {
             orbit,
             norm_gain_per_s,
             torque: None,
-            cache: PropsCache { t: [f64::NAN; 2], p: [None; 2], oldest: 0, evals: 0 },
+            cache: PropsCache { t: [f64::NAN; 2], p: [SystemProps::zero(); 2], oldest: 0, evals: 0 },
         }
     }
 
@@ -83,24 +84,24 @@ impl<P: MassPropsProvider> AttitudeDynamics<P> {
         self.cache.evals
     }
 
+    /// Index of the cache slot holding the properties at `t_s`, evaluating them on a miss.
     #[inline]
-    fn cached_props(&mut self, t_s: f64) -> Result<SystemProps, CoreError> {
+    fn cached_slot(&mut self, t_s: f64) -> Result<usize, CoreError> {
         let c = &mut self.cache;
-        for i in 0..2 {
-            if c.t[i] == t_s {
-                if let Some(p) = c.p[i] {
-                    return Ok(p);
-                }
-            }
+        if c.t[0] == t_s {
+            return Ok(0);
         }
-        let p = SystemProps::aggregate(&self.carrier, &self.bodies.mass_props(t_s), t_s)?;
-        let c = &mut self.cache;
+        if c.t[1] == t_s {
+            return Ok(1);
+        }
         let slot = c.oldest;
+        c.t[slot] = f64::NAN;
+        let body = self.bodies.mass_props(t_s);
+        c.p[slot].aggregate_into(&self.carrier, &body, t_s)?;
         c.t[slot] = t_s;
-        c.p[slot] = Some(p);
         c.oldest = 1 - slot;
         c.evals += 1;
-        Ok(p)
+        Ok(slot)
     }
 
     /// Total angular momentum about C in N components [kg m²/s].
@@ -132,14 +133,15 @@ impl<P: MassPropsProvider> OdeSystem<STATE_DIM> for AttitudeDynamics<P> {
 
     #[inline]
     fn rhs(&mut self, t: f64, y: &[f64; STATE_DIM], dy: &mut [f64; STATE_DIM]) -> Result<(), CoreError> {
-        let p = self.cached_props(t)?;
+        let slot = self.cached_slot(t)?;
+        let p = &self.cache.p[slot];
         let q: Quat = [y[0], y[1], y[2], y[3]];
         let w = Vector3::new(y[4], y[5], y[6]);
         let tq = match &self.torque {
             None => Vector3::zeros(),
-            Some(m) => m.torque_b_nm(t, &q, &w, &p),
+            Some(m) => m.torque_b_nm(t, &q, &w, p),
         };
-        let wd = omega_dot(&p, &w, &tq);
+        let wd = omega_dot(p, &w, &tq);
         let wo = self.orbit.rate_rad_s * dcm_row2(&q);
         let wr = w - wo;
         // Λ ∘ (0, ω̃)

@@ -20,7 +20,7 @@ pub enum CoreError {
     #[error("scenario: {0}")]
     Parse(String),
     /// The system inertia tensor about C is not positive definite (or not finite) at `t_s`.
-    #[error("system inertia tensor is not positive definite at t = {t_s} s")]
+    #[error("system inertia tensor is not positive definite (or not finite) at t = {t_s} s")]
     SingularInertia {
         /// Time of the failure [s].
         t_s: f64,

@@ -33,6 +33,8 @@
 //! [`integrate::OdeSystem`]; [`scenario`] and [`sim`] wire them together.
 
 #![warn(missing_docs)]
+// `!(x > 0.0)` is how we reject NaN together with out-of-range values; keep it readable.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod dynamics;
 pub mod error;

@@ -363,13 +363,24 @@ impl ScenarioSpec {
         let j = sc.inertia_kgm2.matrix();
         finite("spacecraft.inertia_kgm2", j.as_slice())?;
         if (j - j.transpose()).abs().max() > 1e-9 * j.abs().max() {
-            return Err(CoreError::config("spacecraft.inertia_kgm2", format!("{:?}", sc.inertia_kgm2), "is not symmetric", "a symmetric tensor"));
+            return Err(CoreError::config(
+                "spacecraft.inertia_kgm2",
+                format!("{:?}", sc.inertia_kgm2),
+                "is not symmetric",
+                "a symmetric tensor",
+            ));
         }
         let eig = SymmetricEigen::new(j).eigenvalues;
         let (mut e0, mut e1, mut e2) = (eig[0], eig[1], eig[2]);
-        if e0 > e1 { std::mem::swap(&mut e0, &mut e1) }
-        if e1 > e2 { std::mem::swap(&mut e1, &mut e2) }
-        if e0 > e1 { std::mem::swap(&mut e0, &mut e1) }
+        if e0 > e1 {
+            std::mem::swap(&mut e0, &mut e1)
+        }
+        if e1 > e2 {
+            std::mem::swap(&mut e1, &mut e2)
+        }
+        if e0 > e1 {
+            std::mem::swap(&mut e0, &mut e1)
+        }
         if !(e0 > 0.0) || e2 > (e0 + e1) * (1.0 + 1e-12) {
             return Err(CoreError::config(
                 "spacecraft.inertia_kgm2",
@@ -399,7 +410,12 @@ impl ScenarioSpec {
             pos("deployment.duration_s", d.duration_s)?;
             pos("deployment.ramp_s", d.ramp_s)?;
             if d.ramp_s > 0.5 * d.duration_s {
-                return Err(CoreError::config("deployment.ramp_s", d.ramp_s, "is too long", format!("<= duration_s/2 = {}", 0.5 * d.duration_s)));
+                return Err(CoreError::config(
+                    "deployment.ramp_s",
+                    d.ramp_s,
+                    "is too long",
+                    format!("<= duration_s/2 = {}", 0.5 * d.duration_s),
+                ));
             }
             self.ramp_shape()?;
             let ring = self.ring()?.expect("antenna present");
@@ -432,13 +448,28 @@ impl ScenarioSpec {
         nonneg("simulation.norm_gain_per_s", s.norm_gain_per_s)?;
         let method = self.method()?;
         if s.step_s > s.output_step_s {
-            return Err(CoreError::config("simulation.step_s", s.step_s, "exceeds the output step", format!("<= output_step_s = {}", s.output_step_s)));
+            return Err(CoreError::config(
+                "simulation.step_s",
+                s.step_s,
+                "exceeds the output step",
+                format!("<= output_step_s = {}", s.output_step_s),
+            ));
         }
         if s.output_step_s > s.t_end_s {
-            return Err(CoreError::config("simulation.output_step_s", s.output_step_s, "exceeds the run length", format!("<= t_end_s = {}", s.t_end_s)));
+            return Err(CoreError::config(
+                "simulation.output_step_s",
+                s.output_step_s,
+                "exceeds the run length",
+                format!("<= t_end_s = {}", s.t_end_s),
+            ));
         }
         if method == Method::Rk4 && s.norm_gain_per_s * s.step_s >= 2.0 {
-            return Err(CoreError::config("simulation.norm_gain_per_s", s.norm_gain_per_s, "makes the RK4 norm correction unstable", format!("< 2/step_s = {}", 2.0 / s.step_s)));
+            return Err(CoreError::config(
+                "simulation.norm_gain_per_s",
+                s.norm_gain_per_s,
+                "makes the RK4 norm correction unstable",
+                format!("< 2/step_s = {}", 2.0 / s.step_s),
+            ));
         }
         Ok(())
     }

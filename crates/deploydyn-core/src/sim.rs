@@ -15,9 +15,33 @@ use std::time::Instant;
 
 /// Column names of the output table (the `timeseries.csv` contract).
 pub const COLUMNS: [&str; 27] = [
-    "t_s", "q0", "q1", "q2", "q3", "roll_deg", "pitch_deg", "yaw_deg", "wx_rad_s", "wy_rad_s", "wz_rad_s", "psi_rad",
-    "s_m", "rk_m", "Jxx_kgm2", "Jyy_kgm2", "Jzz_kgm2", "Jxy_kgm2", "Jxz_kgm2", "Jyz_kgm2", "Krx_kgm2_s", "Kry_kgm2_s",
-    "Krz_kgm2_s", "KNx_kgm2_s", "KNy_kgm2_s", "KNz_kgm2_s", "dKN_kgm2_s",
+    "t_s",
+    "q0",
+    "q1",
+    "q2",
+    "q3",
+    "roll_deg",
+    "pitch_deg",
+    "yaw_deg",
+    "wx_rad_s",
+    "wy_rad_s",
+    "wz_rad_s",
+    "psi_rad",
+    "s_m",
+    "rk_m",
+    "Jxx_kgm2",
+    "Jyy_kgm2",
+    "Jzz_kgm2",
+    "Jxy_kgm2",
+    "Jxz_kgm2",
+    "Jyz_kgm2",
+    "Krx_kgm2_s",
+    "Kry_kgm2_s",
+    "Krz_kgm2_s",
+    "KNx_kgm2_s",
+    "KNy_kgm2_s",
+    "KNz_kgm2_s",
+    "dKN_kgm2_s",
 ];
 /// Number of output columns.
 pub const N_COLUMNS: usize = COLUMNS.len();
@@ -146,9 +170,33 @@ impl<P: MassPropsProvider + Clone> Observer<P> {
             let ds = self.model.bodies.deployment_state(t);
             let th = props.theta_kgm2;
             let row: [f64; N_COLUMNS] = [
-                t, q[0], q[1], q[2], q[3], deg[0], deg[1], deg[2], w.x, w.y, w.z, ds.psi_rad, ds.s_m, ds.rk_m,
-                th[(0, 0)], th[(1, 1)], th[(2, 2)], th[(0, 1)], th[(0, 2)], th[(1, 2)], kr.x, kr.y, kr.z, kn.x, kn.y,
-                kn.z, dkn,
+                t,
+                q[0],
+                q[1],
+                q[2],
+                q[3],
+                deg[0],
+                deg[1],
+                deg[2],
+                w.x,
+                w.y,
+                w.z,
+                ds.psi_rad,
+                ds.s_m,
+                ds.rk_m,
+                th[(0, 0)],
+                th[(1, 1)],
+                th[(2, 2)],
+                th[(0, 1)],
+                th[(0, 2)],
+                th[(1, 2)],
+                kr.x,
+                kr.y,
+                kr.z,
+                kn.x,
+                kn.y,
+                kn.z,
+                dkn,
             ];
             self.data.extend_from_slice(&row);
         }

@@ -54,10 +54,9 @@ impl<E: std::fmt::Display> std::fmt::Display for SolveError<E> {
             SolveError::Rhs { t, source } => write!(f, "right-hand side failed at t = {t} s: {source}"),
             SolveError::Output { t, source } => write!(f, "output failed at t = {t} s: {source}"),
             SolveError::NonFinite { t } => write!(f, "state became non-finite near t = {t} s"),
-            SolveError::StepTooSmall { t, h, h_min } => write!(
-                f,
-                "step size collapsed to {h:e} s (floor {h_min:e} s) at t = {t} s"
-            ),
+            SolveError::StepTooSmall { t, h, h_min } => {
+                write!(f, "step size collapsed to {h:e} s (floor {h_min:e} s) at t = {t} s")
+            }
             SolveError::MaxSteps { t, max_steps } => {
                 write!(f, "step budget of {max_steps} steps exhausted at t = {t} s")
             }

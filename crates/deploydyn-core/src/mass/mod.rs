@@ -10,7 +10,7 @@ pub mod law;
 pub mod ring;
 
 use crate::error::CoreError;
-use nalgebra::{Cholesky, Matrix3, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
 /// Mass properties of one carried body about C1, B components, SI units.
 /// All derivatives are time derivatives taken in the carrier frame B.
@@ -163,44 +163,94 @@ impl SystemProps {
     /// * `Θ^C = Θ^{C1} − M (|r_C|² E − r_C r_Cᵀ)` (parallel axes);
     /// * `K_r^C = K_r^{C1} − M r_C × v_C` and `K̇_r^C = K̇_r^{C1} − M r_C × a_C`.
     pub fn aggregate(carrier: &Carrier, bodies: &MassProps, t_s: f64) -> Result<Self, CoreError> {
-        let m = carrier.mass_kg + bodies.mass_kg;
-        let r = bodies.first_moment_kgm / m;
-        let v = bodies.first_moment_dot_kgm_s / m;
-        let a = bodies.first_moment_ddot_kgm_s2 / m;
-        let theta_c1 = carrier.inertia_kgm2 + bodies.inertia_kgm2;
-        let e = Matrix3::identity();
-        let theta = theta_c1 - m * (r.dot(&r) * e - r * r.transpose());
-        let theta_dot = bodies.inertia_dot_kgm2_s
-            - m * (2.0 * r.dot(&v) * e - v * r.transpose() - r * v.transpose());
-        let kr = bodies.h_rel_kgm2_s - m * r.cross(&v);
-        let kr_dot = bodies.h_rel_dot_kgm2_s2 - m * r.cross(&a);
-        if !(theta.iter().all(|x| x.is_finite()) && theta_dot.iter().all(|x| x.is_finite())) {
-            return Err(CoreError::NonFinite { what: "inertia tensor", t_s });
-        }
-        if !(kr.iter().all(|x| x.is_finite()) && kr_dot.iter().all(|x| x.is_finite())) {
-            return Err(CoreError::NonFinite { what: "relative angular momentum", t_s });
-        }
-        let theta_inv = Cholesky::new(theta)
-            .map(|c| c.inverse())
-            .ok_or(CoreError::SingularInertia { t_s })?;
-        Ok(SystemProps {
-            mass_kg: m,
-            r_c_m: r,
-            v_c_m_s: v,
-            a_c_m_s2: a,
-            theta_c1_kgm2: theta_c1,
-            theta_kgm2: theta,
-            theta_dot_kgm2_s: theta_dot,
-            theta_inv,
-            kr_kgm2_s: kr,
-            kr_dot_kgm2_s2: kr_dot,
-        })
+        let mut out = SystemProps::zero();
+        out.aggregate_into(carrier, bodies, t_s)?;
+        Ok(out)
     }
+
+    /// All-zero properties (a placeholder for caches).
+    pub fn zero() -> Self {
+        SystemProps {
+            mass_kg: 0.0,
+            r_c_m: Vector3::zeros(),
+            v_c_m_s: Vector3::zeros(),
+            a_c_m_s2: Vector3::zeros(),
+            theta_c1_kgm2: Matrix3::zeros(),
+            theta_kgm2: Matrix3::zeros(),
+            theta_dot_kgm2_s: Matrix3::zeros(),
+            theta_inv: Matrix3::zeros(),
+            kr_kgm2_s: Vector3::zeros(),
+            kr_dot_kgm2_s2: Vector3::zeros(),
+        }
+    }
+
+    /// [`SystemProps::aggregate`] writing in place (no copies in the integrator's loop).
+    #[inline]
+    pub fn aggregate_into(&mut self, carrier: &Carrier, bodies: &MassProps, t_s: f64) -> Result<(), CoreError> {
+        let m = carrier.mass_kg + bodies.mass_kg;
+        let inv_m = 1.0 / m;
+        let r = bodies.first_moment_kgm * inv_m;
+        let v = bodies.first_moment_dot_kgm_s * inv_m;
+        let a = bodies.first_moment_ddot_kgm_s2 * inv_m;
+        self.theta_c1_kgm2 = carrier.inertia_kgm2 + bodies.inertia_kgm2;
+        // Θ^C = Θ^{C1} − M(|r|²E − r rᵀ): subtract M|r|² on the diagonal, add M r rᵀ.
+        self.theta_kgm2 = self.theta_c1_kgm2 + (m * r) * r.transpose();
+        self.theta_dot_kgm2_s = bodies.inertia_dot_kgm2_s + (m * v) * r.transpose() + (m * r) * v.transpose();
+        let rr = m * r.dot(&r);
+        let rv2 = 2.0 * m * r.dot(&v);
+        for i in 0..3 {
+            self.theta_kgm2[(i, i)] -= rr;
+            self.theta_dot_kgm2_s[(i, i)] -= rv2;
+        }
+        self.kr_kgm2_s = bodies.h_rel_kgm2_s - m * r.cross(&v);
+        self.kr_dot_kgm2_s2 = bodies.h_rel_dot_kgm2_s2 - m * r.cross(&a);
+        self.mass_kg = m;
+        self.r_c_m = r;
+        self.v_c_m_s = v;
+        self.a_c_m_s2 = a;
+        // NaN anywhere in Θ makes the inverse fail; NaN in Θ̇ or K_r reaches the state, which
+        // the integrators check after every step.
+        self.theta_inv = spd_inverse(&self.theta_kgm2).ok_or(CoreError::SingularInertia { t_s })?;
+        Ok(())
+    }
+}
+
+/// Inverse of a symmetric 3×3 matrix by cofactors, or `None` unless it is positive definite
+/// (Sylvester's criterion on the leading minors, relative to the matrix scale).
+#[inline]
+pub fn spd_inverse(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
+    let (a, b, c) = (m[(0, 0)], m[(0, 1)], m[(0, 2)]);
+    let (d, e, f) = (m[(1, 1)], m[(1, 2)], m[(2, 2)]);
+    let c00 = d * f - e * e;
+    let c01 = c * e - b * f;
+    let c02 = b * e - c * d;
+    let c11 = a * f - c * c;
+    let c12 = b * c - a * e;
+    let c22 = a * d - b * b;
+    let det = a * c00 + b * c01 + c * c02;
+    let scale = a.abs().max(d.abs()).max(f.abs());
+    let tiny = 1e-13 * scale;
+    if !(a > tiny && c22 > tiny * scale && det > tiny * scale * scale && det.is_finite()) {
+        return None;
+    }
+    let k = 1.0 / det;
+    Some(Matrix3::new(c00 * k, c01 * k, c02 * k, c01 * k, c11 * k, c12 * k, c02 * k, c12 * k, c22 * k))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn spd_inverse_inverts_and_rejects_indefinite() {
+        let m = Matrix3::new(4.0, 0.3, -0.2, 0.3, 5.0, 0.1, -0.2, 0.1, 6.0);
+        let inv = spd_inverse(&m).unwrap();
+        assert!((inv * m - Matrix3::identity()).abs().max() < 1e-15);
+        let bad = Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+        assert!(spd_inverse(&bad).is_none());
+        assert!(spd_inverse(&Matrix3::zeros()).is_none());
+        assert!(spd_inverse(&(m * f64::NAN)).is_none());
+    }
 
     /// Two point masses on a rod: the aggregate about C must equal the direct sum about C.
     #[test]

@@ -21,7 +21,7 @@
 use super::law::{DrumLaw, RampShape};
 use super::{DeploymentState, MassProps, MassPropsProvider};
 use crate::error::CoreError;
-use crate::math::Jet;
+use crate::math::{Jet, Jet1};
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::{PI, TAU};
 
@@ -60,7 +60,14 @@ pub struct DeploymentTiming {
 /// Spiral arc length `F(φ) = (κ/2)(φ√(1+φ²) + asinh φ)` from φ = 0 (eq. 8).
 #[inline]
 pub fn spiral_arc_length(kappa: f64, phi: f64) -> f64 {
-    0.5 * kappa * (phi * (1.0 + phi * phi).sqrt() + phi.asinh())
+    spiral_arc_length_sq(kappa, phi, (1.0 + phi * phi).sqrt())
+}
+
+/// [`spiral_arc_length`] for φ ≥ 0 given `sq = √(1+φ²)`: `asinh φ = ln(φ + √(1+φ²))`, exact in
+/// floating point for φ ≥ 0 (no cancellation), saving a second square root.
+#[inline]
+pub fn spiral_arc_length_sq(kappa: f64, phi: f64, sq: f64) -> f64 {
+    0.5 * kappa * (phi * sq + (phi + sq).ln())
 }
 
 /// Solve `F(φ) − F(φ_B) = L` for φ ≥ φ_B: Newton's method safeguarded by bisection on the bracket
@@ -187,7 +194,7 @@ impl RingAntenna {
         let phi_e = self.phi_a_rad - TAU - psi.v;
         let sq = (1.0 + phi_e * phi_e).sqrt();
         let s = Jet::new(
-            self.f_a_m - spiral_arc_length(kappa, phi_e),
+            self.f_a_m - spiral_arc_length_sq(kappa, phi_e, sq),
             kappa * sq * psi.d,
             kappa * (sq * psi.dd - phi_e * psi.d * psi.d / sq),
         );
@@ -204,31 +211,34 @@ impl RingAntenna {
         let p = &self.params;
         let (ax, ay, az) = (p.drum_center_m.x, p.drum_center_m.y, p.drum_center_m.z);
         let (r0, b, delta) = (p.drum_core_radius_m, p.tape_width_m, p.tape_thickness_m);
-        let (md, mk, rl, rk, axr) = (st.m_drum, st.m_ring, st.rl, st.rk, st.axr);
+        // Inertia needs first derivatives only; the first moment and K_r need second ones.
+        let (md, mk, rl, rk, axr) =
+            (Jet1::from(st.m_drum), Jet1::from(st.m_ring), Jet1::from(st.rl), Jet1::from(st.rk), Jet1::from(st.axr));
         // Hollow cylinder (drum tape) about its centre: transverse and axial moments per unit mass.
         let cyl_t = (rl.sq() * 3.0 + (3.0 * r0 * r0 + b * b)) * (1.0 / 12.0);
         let cyl_a = (rl.sq() + r0 * r0) * 0.5;
         // Thin band (ring) about its centre.
         let ring_t = (rk.sq() * 6.0 + (1.5 * delta * delta + b * b)) * (1.0 / 12.0);
         let ring_a = rk.sq() + 0.25 * delta * delta;
+        let axr2 = axr.sq();
         let ixx = md * (cyl_t + (ay * ay + az * az)) + mk * (ring_t + (ay * ay + az * az));
-        let iyy = md * (cyl_a + (ax * ax + az * az)) + mk * (ring_a + axr.sq() + az * az);
-        let izz = md * (cyl_t + (ax * ax + ay * ay)) + mk * (ring_t + axr.sq() + ay * ay);
+        let iyy = md * (cyl_a + (ax * ax + az * az)) + mk * (ring_a + axr2 + az * az);
+        let izz = md * (cyl_t + (ax * ax + ay * ay)) + mk * (ring_t + axr2 + ay * ay);
         let ixy = -(md * (ax * ay) + mk * axr * ay);
         let ixz = -(md * (ax * az) + mk * axr * az);
-        let m_tape = md + mk;
-        let iyz = -(m_tape * (ay * az));
-        let sx = md * ax + mk * axr;
+        // The tape mass is constant, so the yz product is too.
+        let m_tape = st.m_drum.v + st.m_ring.v;
+        let iyz = Jet1 { v: -m_tape * ay * az, d: 0.0 };
+        let sx = st.m_drum * ax + st.m_ring * st.axr;
         let (sy, sz) = (m_tape * ay, m_tape * az);
-        let mat = |f: fn(&Jet) -> f64| {
-            Matrix3::new(
-                f(&ixx), f(&ixy), f(&ixz), f(&ixy), f(&iyy), f(&iyz), f(&ixz), f(&iyz), f(&izz),
-            )
+        let mat = |f: fn(&Jet1) -> f64| {
+            Matrix3::new(f(&ixx), f(&ixy), f(&ixz), f(&ixy), f(&iyy), f(&iyz), f(&ixz), f(&iyz), f(&izz))
         };
         // Relative angular momentum about C1 (eq. 23, corrected) and its derivative.
         let psi = st.psi;
-        let a_drum = cyl_a * md + p.drum_inertia_kgm2;
-        let bj = rk * PI + 2.0 * az;
+        let (mk, rk, rl) = (st.m_ring, st.rk, st.rl);
+        let a_drum = Jet1::from(st.m_drum) * cyl_a + p.drum_inertia_kgm2;
+        let bj = Jet1::from(rk) * PI + 2.0 * az;
         let ky_ring = bj.v * rk.d - az * rl.d;
         let ky_ring_dot = bj.d * rk.d + bj.v * rk.dd - az * rl.dd;
         let ky = a_drum.v * psi.d + mk.v * ky_ring;
@@ -238,10 +248,10 @@ impl RingAntenna {
         let kz = -ay * mk.v * flow;
         let kz_dot = -ay * (mk.d * flow + mk.v * flow_dot);
         MassProps {
-            mass_kg: m_tape.v,
-            first_moment_kgm: Vector3::new(sx.v, sy.v, sz.v),
-            first_moment_dot_kgm_s: Vector3::new(sx.d, sy.d, sz.d),
-            first_moment_ddot_kgm_s2: Vector3::new(sx.dd, sy.dd, sz.dd),
+            mass_kg: m_tape,
+            first_moment_kgm: Vector3::new(sx.v, sy, sz),
+            first_moment_dot_kgm_s: Vector3::new(sx.d, 0.0, 0.0),
+            first_moment_ddot_kgm_s2: Vector3::new(sx.dd, 0.0, 0.0),
             inertia_kgm2: mat(|j| j.v),
             inertia_dot_kgm2_s: mat(|j| j.d),
             h_rel_kgm2_s: Vector3::new(0.0, ky, kz),
@@ -309,12 +319,7 @@ mod tests {
     fn exact_derivatives_match_high_order_finite_differences() {
         let r = paper_ring();
         let h = 2e-3;
-        let w = [
-            (1.0, 4.0 / 5.0),
-            (2.0, -1.0 / 5.0),
-            (3.0, 4.0 / 105.0),
-            (4.0, -1.0 / 280.0),
-        ];
+        let w = [(1.0, 4.0 / 5.0), (2.0, -1.0 / 5.0), (3.0, 4.0 / 105.0), (4.0, -1.0 / 280.0)];
         let fd = |f: &dyn Fn(f64) -> MassProps, t: f64| {
             let mut d = MassProps::zero();
             for &(k, c) in &w {
@@ -336,10 +341,7 @@ mod tests {
             let s_s = p.first_moment_dot_kgm_s.norm();
             assert!((d.first_moment_kgm - p.first_moment_dot_kgm_s).norm() / s_s < 1e-7, "S' at {t}");
             let s_ss = p.first_moment_ddot_kgm_s2.norm().max(1e-6);
-            assert!(
-                (d.first_moment_dot_kgm_s - p.first_moment_ddot_kgm_s2).norm() / s_ss < 1e-6,
-                "S'' at {t}"
-            );
+            assert!((d.first_moment_dot_kgm_s - p.first_moment_ddot_kgm_s2).norm() / s_ss < 1e-6, "S'' at {t}");
             let s_h = p.h_rel_dot_kgm2_s2.norm().max(1e-3);
             assert!(rel(d.h_rel_kgm2_s.y, p.h_rel_dot_kgm2_s2.y, s_h) < 1e-7, "K' at {t}");
             assert!(rel(d.h_rel_kgm2_s.z, p.h_rel_dot_kgm2_s2.z, s_h) < 1e-7, "K'z at {t}");

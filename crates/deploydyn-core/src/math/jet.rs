@@ -60,11 +60,7 @@ impl Mul for Jet {
     type Output = Jet;
     #[inline]
     fn mul(self, o: Jet) -> Jet {
-        Jet::new(
-            self.v * o.v,
-            self.d * o.v + self.v * o.d,
-            self.dd * o.v + 2.0 * self.d * o.d + self.v * o.dd,
-        )
+        Jet::new(self.v * o.v, self.d * o.v + self.v * o.d, self.dd * o.v + 2.0 * self.d * o.d + self.v * o.dd)
     }
 }
 impl Mul<f64> for Jet {
@@ -86,6 +82,72 @@ impl Add<f64> for Jet {
     #[inline]
     fn add(self, k: f64) -> Jet {
         Jet::new(self.v + k, self.d, self.dd)
+    }
+}
+
+/// First-order jet `(f, df/dt)`, for quantities whose second derivative is not needed.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Jet1 {
+    /// Value.
+    pub v: f64,
+    /// First time derivative.
+    pub d: f64,
+}
+
+impl Jet1 {
+    /// `self²`.
+    #[inline]
+    pub fn sq(self) -> Self {
+        self * self
+    }
+}
+
+impl From<Jet> for Jet1 {
+    #[inline]
+    fn from(j: Jet) -> Jet1 {
+        Jet1 { v: j.v, d: j.d }
+    }
+}
+impl Add for Jet1 {
+    type Output = Jet1;
+    #[inline]
+    fn add(self, o: Jet1) -> Jet1 {
+        Jet1 { v: self.v + o.v, d: self.d + o.d }
+    }
+}
+impl Add<f64> for Jet1 {
+    type Output = Jet1;
+    #[inline]
+    fn add(self, k: f64) -> Jet1 {
+        Jet1 { v: self.v + k, d: self.d }
+    }
+}
+impl Sub for Jet1 {
+    type Output = Jet1;
+    #[inline]
+    fn sub(self, o: Jet1) -> Jet1 {
+        Jet1 { v: self.v - o.v, d: self.d - o.d }
+    }
+}
+impl Neg for Jet1 {
+    type Output = Jet1;
+    #[inline]
+    fn neg(self) -> Jet1 {
+        Jet1 { v: -self.v, d: -self.d }
+    }
+}
+impl Mul for Jet1 {
+    type Output = Jet1;
+    #[inline]
+    fn mul(self, o: Jet1) -> Jet1 {
+        Jet1 { v: self.v * o.v, d: self.d * o.v + self.v * o.d }
+    }
+}
+impl Mul<f64> for Jet1 {
+    type Output = Jet1;
+    #[inline]
+    fn mul(self, k: f64) -> Jet1 {
+        Jet1 { v: self.v * k, d: self.d * k }
     }
 }
 

@@ -3,5 +3,5 @@
 pub mod jet;
 pub mod quat;
 
-pub use jet::Jet;
+pub use jet::{Jet, Jet1};
 pub use quat::*;

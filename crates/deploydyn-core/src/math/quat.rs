@@ -91,11 +91,7 @@ pub fn quat_from_dcm(r: &Matrix3<f64>) -> Quat {
 #[inline]
 pub fn dcm_row2(q: &Quat) -> Vector3<f64> {
     let (l0, l1, l2, l3) = (q[0], q[1], q[2], q[3]);
-    Vector3::new(
-        2.0 * (l1 * l2 + l0 * l3),
-        l0 * l0 - l1 * l1 + l2 * l2 - l3 * l3,
-        2.0 * (l2 * l3 - l0 * l1),
-    )
+    Vector3::new(2.0 * (l1 * l2 + l0 * l3), l0 * l0 - l1 * l1 + l2 * l2 - l3 * l3, 2.0 * (l2 * l3 - l0 * l1))
 }
 
 /// Krylov angles (roll φ about x, pitch ϑ about y, yaw ψ about z; radians) to the quaternion
@@ -105,12 +101,7 @@ pub fn krylov_to_quat(roll: f64, pitch: f64, yaw: f64) -> Quat {
     let (sf, cf) = (0.5 * roll).sin_cos();
     let (st, ct) = (0.5 * pitch).sin_cos();
     let (sp, cp) = (0.5 * yaw).sin_cos();
-    [
-        cp * ct * cf + sp * st * sf,
-        cp * ct * sf + sp * st * cf,
-        cp * st * cf - sp * ct * sf,
-        sp * ct * cf - cp * st * sf,
-    ]
+    [cp * ct * cf + sp * st * sf, cp * ct * sf + sp * st * cf, cp * st * cf - sp * ct * sf, sp * ct * cf - cp * st * sf]
 }
 
 /// Krylov angles `(roll, pitch, yaw)` in radians of a unit quaternion (corrected eq. 7).
