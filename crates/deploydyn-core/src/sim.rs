@@ -214,7 +214,9 @@ pub fn run(spec: &ScenarioSpec, keep_rows: bool) -> Result<RunOutput, CoreError>
     }
 }
 
-fn run_with<P: MassPropsProvider + Clone + 'static>(
+/// Run a validated scenario with custom carried bodies in place of the scenario's antenna
+/// (studies, variants, new deployable kinds); `spec` supplies everything else.
+pub fn run_with<P: MassPropsProvider + Clone + 'static>(
     spec: &ScenarioSpec,
     bodies: P,
     keep_rows: bool,
