@@ -19,6 +19,8 @@ enum Variant {
     KrZSignPlus,
     /// Eq. 3 as OCR'd: the K̇_r term missing.
     NoKrDot,
+    /// Eq. 23 as in MODEL-NOTES: without the moment of the wound spiral's steady momentum.
+    NoSpiralMoment,
     /// v_C from the ring's material momentum m_kl(2ṙ_k − ṙ_L) instead of d/dt of the first moment.
     MaterialVc,
 }
@@ -63,8 +65,17 @@ impl MassPropsProvider for Wrapped {
                 }
             }
             Variant::KrZSignPlus => {
-                p.h_rel_kgm2_s.z = -p.h_rel_kgm2_s.z;
-                p.h_rel_dot_kgm2_s2.z = -p.h_rel_dot_kgm2_s2.z;
+                // flip the printed ring term only, keep the spiral's moment
+                let (sp, spd) = (mk.d * rl.v, mk.dd * rl.v + mk.d * rl.d);
+                p.h_rel_kgm2_s.z = -p.h_rel_kgm2_s.z + 2.0 * d.y * sp;
+                p.h_rel_dot_kgm2_s2.z = -p.h_rel_dot_kgm2_s2.z + 2.0 * d.y * spd;
+            }
+            Variant::NoSpiralMoment => {
+                let (sp, spd) = (mk.d * rl.v, mk.dd * rl.v + mk.d * rl.d);
+                p.h_rel_kgm2_s.y += d.z * sp;
+                p.h_rel_kgm2_s.z -= d.y * sp;
+                p.h_rel_dot_kgm2_s2.y += d.z * spd;
+                p.h_rel_dot_kgm2_s2.z -= d.y * spd;
             }
             Variant::NoKrDot => {
                 p.h_rel_dot_kgm2_s2 *= 0.0;
@@ -100,6 +111,7 @@ fn main() {
         Variant::ProductSignFlipped,
         Variant::KrZSignPlus,
         Variant::NoKrDot,
+        Variant::NoSpiralMoment,
         Variant::MaterialVc,
     ] {
         let s = run_with(&spec, Wrapped { ring, v }, false).unwrap().summary;

@@ -16,7 +16,8 @@
 //! Velocity of the centre of mass: we take `v_C = d/dt (Σ m r')/M` of the closed-form first
 //! moment `m_dl D + m_kl O'` (consistent with the mass distribution we integrate), which differs
 //! from the ring's material momentum `m_kl (2ṙ_k − ṙ_L)` by `μ ṡ r_L` along x: the real wound
-//! spiral carries that momentum because its outer end stays at A while it turns (docs/model.md).
+//! spiral carries that momentum because its outer end stays at A while it turns, and we add its
+//! moment about C1, `μṡ r_L (0, −a_z, a_y)`, to `K_r^{C1}` (eq. 23 omits it; docs/model.md).
 
 use super::law::{DrumLaw, RampShape};
 use super::{DeploymentState, MassProps, MassPropsProvider};
@@ -241,12 +242,17 @@ impl RingAntenna {
         let bj = Jet1::from(rk) * PI + 2.0 * az;
         let ky_ring = bj.v * rk.d - az * rl.d;
         let ky_ring_dot = bj.d * rk.d + bj.v * rk.dd - az * rl.dd;
-        let ky = a_drum.v * psi.d + mk.v * ky_ring;
-        let ky_dot = a_drum.d * psi.d + a_drum.v * psi.dd + mk.d * ky_ring + mk.v * ky_ring_dot;
+        // The wound spiral turns with its outer end held at A, so it carries the steady momentum
+        // −μṡ r_L x̂ (the difference between Ṡ and the ring's material momentum); its moment
+        // about C1 is D × (−μṡ r_L x̂) = μṡ r_L (0, −a_z, a_y). Eq. 23 omits it (docs/model.md).
+        let spiral = mk.d * rl.v; // μ ṡ r_L
+        let spiral_dot = mk.dd * rl.v + mk.d * rl.d;
+        let ky = a_drum.v * psi.d + mk.v * ky_ring - az * spiral;
+        let ky_dot = a_drum.d * psi.d + a_drum.v * psi.dd + mk.d * ky_ring + mk.v * ky_ring_dot - az * spiral_dot;
         let flow = 2.0 * rk.d - rl.d;
         let flow_dot = 2.0 * rk.dd - rl.dd;
-        let kz = -ay * mk.v * flow;
-        let kz_dot = -ay * (mk.d * flow + mk.v * flow_dot);
+        let kz = -ay * mk.v * flow + ay * spiral;
+        let kz_dot = -ay * (mk.d * flow + mk.v * flow_dot) + ay * spiral_dot;
         MassProps {
             mass_kg: m_tape,
             first_moment_kgm: Vector3::new(sx.v, sy, sz),
