@@ -1,0 +1,32 @@
+"""deploydyn: attitude motion of a spacecraft while a ring antenna unwinds from a tape drum.
+
+    import deploydyn as dd
+    res = dd.simulate(dd.Scenario.paper())
+    print(res.summary["turn_deg"], res["wy_rad_s"][-1])
+
+The engine is the Rust extension ``deploydyn._core``; this package adds the scenario schema and
+its validation (:class:`Scenario`, :class:`ConfigError`), the API (:func:`simulate`,
+:func:`simulate_batch`, :class:`Result`), result files (:func:`load_results`) and the figures
+(``deploydyn.plots``, which imports matplotlib only when used).
+"""
+
+from __future__ import annotations
+
+from . import _core
+from .api import COLUMNS, Result, simulate, simulate_batch
+from .config import ConfigError, Scenario
+from .io import ResultsError, load_results
+
+__version__: str = _core.version()
+
+__all__ = [
+    "COLUMNS",
+    "ConfigError",
+    "Result",
+    "ResultsError",
+    "Scenario",
+    "__version__",
+    "load_results",
+    "simulate",
+    "simulate_batch",
+]

@@ -1,0 +1,7 @@
+"""``python -m deploydyn`` is the ``deploydyn`` command."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

@@ -1,0 +1,272 @@
+"""Command line: ``deploydyn run | config | plot``.
+
+Exit codes: 0 success (also a run flagged "inaccurate", with a warning), 1 a run that failed
+numerically (its partial result is still written) or an unexpected I/O error, 2 bad input
+(nothing written under --out), 130/143 interrupted by SIGINT/SIGTERM (nothing written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import signal
+import sys
+import threading
+from collections.abc import Sequence
+from typing import Any, NoReturn
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_USAGE = 2
+
+
+class _UsageError(Exception):
+    pass
+
+
+class _Interrupted(BaseException):
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors: ``deploydyn: error: <message>``, exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        raise _UsageError(message)
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
+    p = _Parser(
+        prog="deploydyn",
+        description="Attitude motion of a spacecraft while a ring antenna unwinds from a tape drum.",
+    )
+    p.add_argument("--version", action="version", version=f"deploydyn {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    r = sub.add_parser("run", help="run a scenario and write timeseries.csv, summary.json and figures")
+    r.add_argument("scenario", nargs="?", metavar="SCENARIO.toml", help="scenario file (default: the paper scenario)")
+    r.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    r.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY.PATH=VALUE",
+        dest="sets",
+        help="override one key, e.g. --set simulation.method=dop853 (value parsed as TOML)",
+    )
+    r.add_argument("--force", action="store_true", help="replace an existing non-empty output directory")
+    r.add_argument("--quiet", action="store_true", help="print no summary table")
+    r.add_argument("--json", action="store_true", help="print summary.json to stdout instead of the table")
+    r.add_argument("--max-rows", type=int, default=None, metavar="N", help="refuse runs with more output rows (default 10000000)")
+    r.add_argument("--no-figures", action="store_true", help="write only timeseries.csv and summary.json")
+
+    c = sub.add_parser("config", help="print scenarios as TOML")
+    csub = c.add_subparsers(dest="config_command", metavar="WHAT", parser_class=_Parser)
+    csub.add_parser("paper", help="print the built-in paper scenario")
+    show = csub.add_parser("show", help="print a scenario resolved with every key (validates it)")
+    show.add_argument("scenario", nargs="?", metavar="SCENARIO.toml")
+    show.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE", dest="sets")
+
+    pl = sub.add_parser("plot", help="(re)draw the figures of a result directory")
+    pl.add_argument("directory", metavar="DIR")
+    pl.add_argument("--format", choices=("png", "svg", "pdf"), default="png")
+    pl.add_argument("--quiet", action="store_true")
+    return p
+
+
+def _err(message: str) -> None:
+    sys.stderr.write("deploydyn: error: " + " ".join(str(message).split()) + "\n")
+    sys.stderr.flush()
+
+
+def _load_scenario(path: str | None, sets: Sequence[str]) -> Any:
+    from .config import ConfigError, Scenario, parse_set_value
+
+    sc = Scenario.paper() if path is None else Scenario.from_toml(path)
+    changes: dict[str, Any] = {}
+    for item in sets:
+        if "=" not in item:
+            raise ConfigError(item, message=f"--set {item!r}: expected KEY.PATH=VALUE")
+        key, _, raw = item.partition("=")
+        changes[key.strip()] = parse_set_value(raw.strip())
+    return sc.with_changes(changes) if changes else sc
+
+
+# --------------------------------------------------------------------------------------------
+# run
+# --------------------------------------------------------------------------------------------
+def _fmt(x: Any, spec: str = ".6g") -> str:
+    if isinstance(x, (int, float)) and not isinstance(x, bool):
+        return format(x, spec)
+    return "-"
+
+
+def _table(res: Any, out: str) -> str:
+    s = res.summary
+    final = s.get("final") or {}
+    kry = final.get("krylov_deg") or [None] * 3
+    turn = s.get("turn_deg") or [None] * 3
+    sim = res.scenario.to_dict()["simulation"] if res.scenario is not None else {}
+    method = str(s.get("method") or sim.get("method", "")).upper()
+    step = f" h={sim['step_s']:g} s" if sim.get("method") == "rk4" else f" rtol={sim.get('rtol', 0):g}"
+    w = 22
+    lines = [
+        f"deploydyn {s.get('deploydyn_version', '')}: {method}{step}, t_end={_fmt(sim.get('t_end_s'), 'g')} s, "
+        f"status {s.get('status')}",
+        f"{'':<{w}}{'roll':>14}{'pitch':>14}{'yaw':>14}",
+        f"{'final Krylov [deg]':<{w}}" + "".join(f"{_fmt(v, '.6f'):>14}" for v in kry),
+        f"{'turn [deg]':<{w}}" + "".join(f"{_fmt(v, '.6f'):>14}" for v in turn),
+    ]
+    if len(res):
+        wmax = [float(max(abs(res[c].min()), abs(res[c].max()))) for c in ("wx_rad_s", "wy_rad_s", "wz_rad_s")]
+        lines.append(f"{'max |omega| [rad/s]':<{w}}" + "".join(f"{v:>14.6g}" for v in wmax))
+    lines += [
+        f"{'max dKN [kg m^2/s]':<{w}}{_fmt(s.get('max_dKN_kgm2_s'), '.3e'):>14}"
+        f"   (max |Kr| {_fmt(s.get('max_Kr_kgm2_s'), '.4g')} kg m^2/s)",
+        f"{'engine time [s]':<{w}}{_fmt(s.get('engine_wall_s'), '.4f'):>14}"
+        f"   ({_fmt(s.get('steps'), 'd')} steps, {_fmt(s.get('rhs_evals'), 'd')} rhs evaluations)",
+        f"{'output':<{w}}{out}  ({len(res)} rows)",
+    ]
+    return "\n".join(lines)
+
+
+def _run_engine(sc: Any, max_rows: int) -> Any:
+    """Run the simulation on a worker thread so that SIGINT/SIGTERM are handled at once."""
+    from .api import simulate
+
+    box: dict[str, Any] = {}
+
+    def work() -> None:
+        try:
+            box["result"] = simulate(sc, max_rows=max_rows)
+        except BaseException as e:  # noqa: BLE001 - re-raised on the main thread
+            box["error"] = e
+
+    th = threading.Thread(target=work, name="deploydyn-engine", daemon=True)
+    th.start()
+    while th.is_alive():
+        th.join(0.05)
+    if "error" in box:
+        raise box["error"]
+    return box["result"]
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .config import DEFAULT_MAX_ROWS, ConfigError
+    from .io import check_output_dir, summary_json, write_results
+
+    max_rows = DEFAULT_MAX_ROWS if args.max_rows is None else args.max_rows
+    if max_rows < 1:
+        raise ConfigError("--max-rows", message=f"--max-rows: {max_rows!r} must be >= 1")
+    sc = _load_scenario(args.scenario, args.sets)
+    sc.check_limits(max_rows)
+    check_output_dir(args.out, args.force)  # refuse before spending time on the run
+    res = _run_engine(sc, max_rows)
+    target = write_results(res, args.out, force=args.force, figures=not args.no_figures)
+    if args.json:
+        sys.stdout.write(summary_json(res))
+    elif not args.quiet:
+        print(_table(res, os.path.relpath(target) if not os.path.isabs(args.out) else str(target)))
+    if res.status == "failed":
+        t_fail = res.summary.get("t_fail_s")
+        known = isinstance(t_fail, (int, float)) and math.isfinite(t_fail)
+        when = f" at t = {t_fail:g} s" if known and "at t =" not in str(res.message) else ""
+        _err(f"the run failed{when}: {res.message}; the rows computed so far are in {target}")
+        return EXIT_FAILED
+    if res.status == "inaccurate":
+        sys.stderr.write(f"deploydyn: warning: {res.message}\n")
+    return EXIT_OK
+
+
+def _cmd_config(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from .config import Scenario
+
+    if args.config_command == "paper":
+        sys.stdout.write(Scenario.paper().to_toml())
+        return EXIT_OK
+    if args.config_command == "show":
+        sys.stdout.write(_load_scenario(args.scenario, args.sets).to_toml())
+        return EXIT_OK
+    raise _UsageError("config: choose one of: paper, show")
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from .io import load_results
+    from .plots import write_figures
+
+    res = load_results(args.directory)
+    paths = write_figures(res, args.directory, fmt=args.format)
+    if not args.quiet:
+        for p in paths:
+            print(p)
+    return EXIT_OK
+
+
+def _install_handlers() -> dict[int, Any]:
+    def handler(signum: int, frame: Any) -> None:
+        raise _Interrupted(signum)
+
+    old: dict[int, Any] = {}
+    if threading.current_thread() is not threading.main_thread():
+        return old
+    for s in (signal.SIGINT, signal.SIGTERM):
+        old[s] = signal.signal(s, handler)
+    return old
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``deploydyn`` command; returns the exit code."""
+    from .config import ConfigError
+    from .io import OutputExistsError, ResultsError
+
+    parser = _build_parser()
+    old = _install_handlers()
+    try:
+        try:
+            args = parser.parse_args(argv)
+            if args.command is None:
+                parser.print_help(sys.stderr)
+                return EXIT_USAGE
+            if args.command == "run":
+                return _cmd_run(args)
+            if args.command == "config":
+                return _cmd_config(args, parser)
+            return _cmd_plot(args)
+        except _UsageError as e:
+            _err(str(e))
+            return EXIT_USAGE
+        except (ConfigError, OutputExistsError, ResultsError) as e:
+            _err(str(e))
+            return EXIT_USAGE
+        except BrokenPipeError:
+            return EXIT_OK
+        except OSError as e:
+            _err(f"{e.filename or ''}: {e.strerror or e}" if e.filename else str(e))
+            return EXIT_FAILED
+    except _Interrupted as e:
+        name = signal.Signals(e.signum).name
+        out = getattr(locals().get("args"), "out", None)
+        tail = f"; nothing written to {out}" if out else ""
+        sys.stderr.write(f"deploydyn: interrupted by {name}{tail}\n")
+        sys.stderr.flush()
+        code = 128 + e.signum
+        if any(t.name == "deploydyn-engine" and t.is_alive() for t in threading.enumerate()):
+            sys.stdout.flush()
+            os._exit(code)  # the engine thread is still inside the core: do not wait for it
+        return code
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+def _entry() -> NoReturn:  # pragma: no cover - console script wrapper
+    sys.exit(main())
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,398 @@
+"""Scenario schema and validation (issue 2 section 4, issue 5 "Input validation")."""
+
+from __future__ import annotations
+
+import json
+import math
+import pickle
+import tomllib
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import deploydyn as dd
+from deploydyn import _core
+from deploydyn.config import (
+    DEFAULT_MAX_ROWS,
+    SCHEMA,
+    outer_winding_radius_m,
+    output_rows,
+    parse_set_value,
+)
+
+# The contract of issue 2 section 4, verbatim: the built-in paper scenario.
+CONTRACT_TOML = """
+[spacecraft]
+mass_kg = 55.0
+inertia_kgm2 = [4.0, 4.0, 6.0]
+[antenna]
+tape_linear_density_kg_m = 0.148
+tape_thickness_m = 0.002
+tape_width_m = 0.05
+ring_radius_m = 15.0
+drum_core_radius_m = 0.2
+drum_inertia_kgm2 = 0.01
+drum_center_m = [1.0, 0.2, 0.2]
+[deployment]
+start_s = 0.0
+duration_s = 300.0
+ramp_s = 50.0
+ramp_shape = "septic"
+[orbit]
+altitude_m = 600000.0
+inclination_deg = 57.29577951308232
+raan_deg = 0.0
+arg_latitude_deg = 0.0
+[initial]
+krylov_angles_deg = [0.0, 0.0, 0.0]
+rate_rel_orbital_rad_s = [0.0, 0.0, 0.0]
+[simulation]
+t_end_s = 300.0
+method = "rk4"
+step_s = 0.001
+rtol = 1e-12
+atol = 1e-14
+output_step_s = 0.1
+"""
+
+
+# ---------------------------------------------------------------------------------------------
+# The paper scenario and the key set
+# ---------------------------------------------------------------------------------------------
+def test_paper_scenario_has_the_contract_values(paper):
+    contract = tomllib.loads(CONTRACT_TOML)
+    d = paper.to_dict()
+    for table, keys in contract.items():
+        for key, value in keys.items():
+            assert d[table][key] == value, f"{table}.{key}"
+
+
+def test_contract_file_resolves_to_the_paper_scenario(paper):
+    assert dd.Scenario.from_toml_str(CONTRACT_TOML) == paper
+
+
+def test_paper_extras_have_their_documented_defaults(paper):
+    d = paper.to_dict()
+    assert d["spacecraft"]["name"] == "DEPLOYDYN_SC"
+    assert d["spacecraft"]["id"] == "NONE"
+    assert d["simulation"]["norm_gain_per_s"] == 1.0
+    assert d["simulation"]["max_step_s"] == 10.0
+    assert d["simulation"]["epoch_utc"] == "2026-01-01T00:00:00"
+    assert d["simulation"]["accuracy_rel_threshold"] == 1e-6
+    assert d["torque"]["constant_body_nm"] == [0.0, 0.0, 0.0]
+
+
+def test_schema_and_core_know_the_same_keys(paper):
+    """The Python schema and the Rust ScenarioSpec must not drift apart."""
+    core = json.loads(_core.paper_scenario_json())
+    assert set(core) == set(SCHEMA)
+    for table, keys in SCHEMA.items():
+        assert set(core[table]) == set(keys), table
+    assert set(paper.to_dict()) == set(SCHEMA)
+
+
+def test_resolved_json_is_accepted_by_the_core(paper):
+    _core.validate(paper.to_json())
+    rigid = paper.with_changes({"antenna": None})
+    _core.validate(rigid.to_json())
+
+
+# ---------------------------------------------------------------------------------------------
+# Round trips and changes
+# ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "changes",
+    [
+        {},
+        {"spacecraft.inertia_kgm2": [[4.0, 0.1, -0.2], [0.1, 4.5, 0.05], [-0.2, 0.05, 6.0]]},
+        {"antenna": None},
+        {"simulation.method": "dop853", "spacecraft.name": 'quote " and \\ backslash', "deployment.ramp_shape": "cycloidal"},
+        {"initial.krylov_angles_deg": [10.0, -89.9, 1e-300], "orbit.raan_deg": -1234.5678901234567},
+    ],
+)
+def test_toml_round_trip(paper, tmp_path, changes):
+    sc = paper.with_changes(changes)
+    path = tmp_path / "s.toml"
+    path.write_text(sc.to_toml())
+    back = dd.Scenario.from_toml(path)
+    assert back == sc
+    assert back.to_json() == sc.to_json()
+    assert dd.Scenario.from_dict(json.loads(sc.to_json())) == sc
+
+
+def test_with_changes_dotted_and_indexed_paths(paper):
+    sc = paper.with_changes({"initial.rate_rel_orbital_rad_s[1]": 0.01, "simulation.method": "dop853"})
+    assert sc.get("initial.rate_rel_orbital_rad_s") == [0.0, 0.01, 0.0]
+    assert sc.get("simulation.method") == "dop853"
+    assert paper.get("simulation.method") == "rk4"  # the original is unchanged
+    sc2 = paper.with_changes({"spacecraft.inertia_kgm2[2]": 7})
+    assert sc2.get("spacecraft.inertia_kgm2") == [4.0, 4.0, 7.0]
+
+
+def test_missing_keys_are_filled_from_the_paper_scenario_but_not_the_antenna(paper):
+    sc = dd.Scenario.from_dict({"simulation": {"method": "dop853"}})
+    assert sc.rigid and sc.to_dict()["antenna"] is None
+    assert sc.get("orbit.altitude_m") == paper.get("orbit.altitude_m")
+    assert sc.get("simulation.step_s") == paper.get("simulation.step_s")
+    partial = dd.Scenario.from_dict({"antenna": {"ring_radius_m": 10.0}})
+    assert not partial.rigid
+    assert partial.get("antenna.tape_thickness_m") == paper.get("antenna.tape_thickness_m")
+
+
+def test_rigid_scenario_file_has_no_antenna_table(paper, tmp_path):
+    sc = paper.with_changes({"antenna": None})
+    text = sc.to_toml()
+    assert "\n[antenna]\n" not in text
+    p = tmp_path / "rigid.toml"
+    p.write_text(text)
+    assert dd.Scenario.from_toml(p).rigid
+    # adding an antenna key back gives a ring antenna filled from the paper values
+    back = sc.with_changes({"antenna.ring_radius_m": 12.0})
+    assert not back.rigid and back.get("antenna.tape_width_m") == paper.get("antenna.tape_width_m")
+
+
+def test_ints_are_accepted_for_floats_and_datetimes_for_the_epoch(tmp_path):
+    p = tmp_path / "s.toml"
+    p.write_text("[spacecraft]\nmass_kg = 60\n[simulation]\nepoch_utc = 2026-03-01T12:00:00Z\n")
+    sc = dd.Scenario.from_toml(p)
+    assert sc.get("spacecraft.mass_kg") == 60.0 and isinstance(sc.get("spacecraft.mass_kg"), float)
+    assert sc.get("simulation.epoch_utc").startswith("2026-03-01T12:00:00")
+
+
+@pytest.mark.parametrize(
+    ("text", "value"),
+    [("10", 10), ("1e-3", 1e-3), ("dop853", "dop853"), ('"septic"', "septic"), ("[0, 0.1, 0]", [0, 0.1, 0]), ("true", True), ("nan", None)],
+)
+def test_set_values_parse_as_toml_or_bare_strings(text, value):
+    got = parse_set_value(text)
+    if value is None:
+        assert math.isnan(got)
+    else:
+        assert got == value and type(got) is type(value)
+
+
+# ---------------------------------------------------------------------------------------------
+# Bad values: every rule of issue 5 names the key path, the value and what is allowed
+# ---------------------------------------------------------------------------------------------
+BAD = [
+    # (changes, key in message, value text in message, text of the allowed part)
+    ({"spacecraft.mass_kg": -1.0}, "spacecraft.mass_kg", "-1.0", "> 0"),
+    ({"spacecraft.mass_kg": 0}, "spacecraft.mass_kg", "0", "> 0"),
+    ({"spacecraft.mass_kg": "heavy"}, "spacecraft.mass_kg", "'heavy'", "number"),
+    ({"spacecraft.mass_kg": True}, "spacecraft.mass_kg", "True", "number"),
+    ({"spacecraft.mass_kg": math.inf}, "spacecraft.mass_kg", "inf", "finite"),
+    ({"spacecraft.inertia_kgm2": [4.0, 4.0, -6.0]}, "spacecraft.inertia_kgm2[2]", "-6.0", "> 0"),
+    ({"spacecraft.inertia_kgm2": [1.0, 1.0, 3.0]}, "spacecraft.inertia_kgm2", "[1.0, 1.0, 3.0]", "triangle"),
+    ({"spacecraft.inertia_kgm2": [4.0, 4.0]}, "spacecraft.inertia_kgm2", "[4.0, 4.0]", "3"),
+    ({"spacecraft.inertia_kgm2": [[4, 1, 0], [0, 4, 0], [0, 0, 6]]}, "spacecraft.inertia_kgm2", "[[4, 1, 0]", "symmetric"),
+    ({"spacecraft.inertia_kgm2": [[4, 5, 0], [5, 4, 0], [0, 0, 6]]}, "spacecraft.inertia_kgm2", "[[4, 5, 0]", "positive-definite"),
+    ({"spacecraft.name": 5}, "spacecraft.name", "5", "string"),
+    ({"antenna.tape_linear_density_kg_m": 0.0}, "antenna.tape_linear_density_kg_m", "0.0", "> 0"),
+    ({"antenna.tape_thickness_m": 0.0}, "antenna.tape_thickness_m", "0.0", "> 0"),
+    ({"antenna.tape_thickness_m": 0.3}, "antenna.tape_thickness_m", "0.3", "drum_core_radius_m"),
+    ({"antenna.ring_radius_m": 0.2}, "antenna.ring_radius_m", "0.2", "ring_radius_m >"),
+    ({"antenna.tape_thickness_m": 1e-12}, "antenna.tape_thickness_m", "1e-12", "1e-09 x drum_core_radius_m"),
+    ({"antenna.ring_radius_m": 1e306}, "antenna.ring_radius_m", "1e+306", "physical size"),
+    ({"antenna.drum_center_m": [1.0, 0.2]}, "antenna.drum_center_m", "[1.0, 0.2]", "3 finite numbers"),
+    ({"antenna.drum_center_m": [1.0, math.nan, 0.2]}, "antenna.drum_center_m[1]", "nan", "finite"),
+    ({"antenna.drum_inertia_kgm2": -0.01}, "antenna.drum_inertia_kgm2", "-0.01", ">= 0"),
+    ({"deployment.ramp_s": 0.0}, "deployment.ramp_s", "0.0", "> 0"),
+    ({"deployment.ramp_s": 151.0}, "deployment.ramp_s", "151.0", "150.0"),
+    ({"deployment.duration_s": -5.0}, "deployment.duration_s", "-5.0", "> 0"),
+    ({"deployment.start_s": -1.0}, "deployment.start_s", "-1.0", ">= 0"),
+    ({"deployment.ramp_shape": "cubic"}, "deployment.ramp_shape", "'cubic'", '"septic" | "cycloidal"'),
+    ({"orbit.altitude_m": -100.0}, "orbit.altitude_m", "-100.0", "> 0"),
+    ({"orbit.inclination_deg": 180.5}, "orbit.inclination_deg", "180.5", "<= 180"),
+    ({"orbit.inclination_deg": -0.5}, "orbit.inclination_deg", "-0.5", ">= 0"),
+    ({"initial.krylov_angles_deg": [0.0, 0.0]}, "initial.krylov_angles_deg", "[0.0, 0.0]", "3 finite numbers"),
+    ({"initial.rate_rel_orbital_rad_s": "fast"}, "initial.rate_rel_orbital_rad_s", "'fast'", "3 finite numbers"),
+    ({"simulation.t_end_s": 0.0}, "simulation.t_end_s", "0.0", "> 0"),
+    ({"simulation.step_s": 0.0}, "simulation.step_s", "0.0", "> 0"),
+    ({"simulation.step_s": 0.5}, "simulation.step_s", "0.5", "step_s <= 0.1"),
+    ({"simulation.output_step_s": 400.0}, "simulation.output_step_s", "400.0", "output_step_s <= 300.0"),
+    ({"simulation.rtol": 0.0}, "simulation.rtol", "0.0", "> 0"),
+    ({"simulation.atol": -1e-9}, "simulation.atol", "-1e-09", "> 0"),
+    ({"simulation.method": "euler"}, "simulation.method", "'euler'", '"rk4" | "dop853"'),
+    ({"simulation.max_step_s": 0.0}, "simulation.max_step_s", "0.0", "> 0"),
+    ({"simulation.norm_gain_per_s": -1.0}, "simulation.norm_gain_per_s", "-1.0", ">= 0"),
+    ({"simulation.norm_gain_per_s": 2500.0}, "simulation.norm_gain_per_s", "2500.0", "k*h < 2"),
+    ({"simulation.epoch_utc": "next tuesday"}, "simulation.epoch_utc", "'next tuesday'", "ISO 8601"),
+    ({"simulation.accuracy_rel_threshold": 0.0}, "simulation.accuracy_rel_threshold", "0.0", "> 0"),
+    ({"torque.constant_body_nm": [0, 0, "x"]}, "torque.constant_body_nm[2]", "'x'", "number"),
+]
+
+
+@pytest.mark.parametrize(("changes", "key", "value", "allowed"), BAD, ids=[b[1] + "=" + b[2] for b in BAD])
+def test_bad_value_message_names_key_value_and_allowed(paper, changes, key, value, allowed):
+    with pytest.raises(dd.ConfigError) as info:
+        paper.with_changes(changes)
+    err = info.value
+    msg = str(err)
+    assert err.key == key
+    assert msg.startswith(f"{key}: {value}"), msg
+    assert "; allowed: " in msg
+    assert allowed in msg.split("; allowed: ", 1)[1] or allowed in msg, msg
+    assert "\n" not in msg
+    assert isinstance(err, ValueError)
+
+
+def test_norm_gain_limit_applies_to_rk4_only(paper):
+    paper.with_changes({"simulation.method": "dop853", "simulation.norm_gain_per_s": 2500.0})
+
+
+@pytest.mark.parametrize(
+    ("changes", "key", "suggestion"),
+    [
+        ({"spacecraft.mas_kg": 55.0}, "spacecraft.mas_kg", "mass_kg"),
+        ({"simulation.metod": "rk4"}, "simulation.metod", "method"),
+        ({"antena.ring_radius_m": 15.0}, "antena", "antenna"),
+        ({"deployment.ramp_shape": "Septic"}, "deployment.ramp_shape", "septic"),
+    ],
+)
+def test_unknown_keys_and_tables_suggest_the_nearest_name(paper, changes, key, suggestion):
+    with pytest.raises(dd.ConfigError) as info:
+        paper.with_changes(changes)
+    assert info.value.key == key
+    assert f"did you mean '{suggestion}'?" in str(info.value)
+
+
+def test_non_finite_values_from_toml_are_refused(tmp_path):
+    for text, key in [("[spacecraft]\nmass_kg = nan\n", "spacecraft.mass_kg"), ("[orbit]\naltitude_m = inf\n", "orbit.altitude_m")]:
+        p = tmp_path / "bad.toml"
+        p.write_text(text)
+        with pytest.raises(dd.ConfigError, match="is not finite") as info:
+            dd.Scenario.from_toml(p)
+        assert info.value.key == key
+
+
+def test_a_table_of_the_wrong_type_and_broken_files(tmp_path):
+    with pytest.raises(dd.ConfigError, match=r"^spacecraft: 5 is a int, expected a table"):
+        dd.Scenario.from_dict({"spacecraft": 5})
+    p = tmp_path / "broken.toml"
+    p.write_text("[spacecraft\nmass_kg = 1\n")
+    with pytest.raises(dd.ConfigError, match="invalid TOML"):
+        dd.Scenario.from_toml(p)
+    with pytest.raises(dd.ConfigError, match="not found"):
+        dd.Scenario.from_toml(tmp_path / "missing.toml")
+
+
+def test_config_error_is_picklable_and_wraps_core_messages():
+    e = dd.ConfigError.from_message("antenna.ring_radius_m: 0.1 does not exceed it; allowed: > 0.2 m")
+    assert e.key == "antenna.ring_radius_m"
+    back = pickle.loads(pickle.dumps(e))
+    assert str(back) == str(e) and back.key == e.key
+
+
+# ---------------------------------------------------------------------------------------------
+# Derived checks
+# ---------------------------------------------------------------------------------------------
+def test_outer_winding_radius_solves_the_spiral_equation(paper):
+    a = paper.to_dict()["antenna"]
+    th, r0, rk = a["tape_thickness_m"], a["drum_core_radius_m"], a["ring_radius_m"]
+    L = 2 * math.pi * rk
+    r_out = outer_winding_radius_m(th, r0, L)
+    kappa = th / (2 * math.pi)
+
+    def F(phi):
+        return 0.5 * kappa * (phi * math.sqrt(1 + phi * phi) + math.asinh(phi))
+
+    assert F(r_out / kappa) - F(r0 / kappa) == pytest.approx(L, rel=1e-12)
+    # area conservation gives the same radius to O(thickness)
+    assert r_out == pytest.approx(math.sqrt(r0**2 + L * th / math.pi), rel=1e-4)
+    # and the core's phi_A agrees
+    mp = _core.mass_props(paper.to_json(), 0.0)
+    assert r_out == pytest.approx(mp["kappa"] * mp["phi_a"], rel=1e-12)
+
+
+def test_ring_radius_check_is_at_the_outer_winding_radius(paper):
+    r0, th = 0.2, 0.002
+    # find the smallest admissible ring radius: R = r_out(2 pi R)
+    lo, hi = r0, 1.0
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        if mid > outer_winding_radius_m(th, r0, 2 * math.pi * mid):
+            hi = mid
+        else:
+            lo = mid
+    paper.with_changes({"antenna.ring_radius_m": hi * (1 + 1e-9)})
+    with pytest.raises(dd.ConfigError, match="outer winding radius"):
+        paper.with_changes({"antenna.ring_radius_m": lo * (1 - 1e-9)})
+
+
+def test_output_rows_matches_the_core(paper, paper_result):
+    assert paper.n_rows == 3001 == len(paper_result)
+    assert output_rows(300.0, 0.1) == 3001
+    assert output_rows(10.0, 3.0) == 5  # 0, 3, 6, 9, 10
+
+
+def test_row_limit_is_refused_with_the_numbers(paper):
+    sc = paper.with_changes({"simulation.output_step_s": 1e-5, "simulation.step_s": 1e-5})
+    with pytest.raises(dd.ConfigError) as info:
+        sc.check_limits()
+    msg = str(info.value)
+    assert info.value.key == "simulation.output_step_s"
+    assert "30000001" in msg and str(DEFAULT_MAX_ROWS) in msg
+    sc.check_limits(max_rows=40_000_000)  # a raised limit lets it through
+    with pytest.raises(dd.ConfigError, match="3001 output rows"):
+        paper.check_limits(max_rows=3000)
+    with pytest.raises(dd.ConfigError, match="more than the limit"):
+        dd.simulate(paper, max_rows=10)
+
+
+def test_rk4_step_limit_is_refused_with_the_numbers(paper):
+    sc = paper.with_changes({"simulation.t_end_s": 1e6, "simulation.output_step_s": 1000.0, "simulation.step_s": 1e-4})
+    with pytest.raises(dd.ConfigError) as info:
+        sc.check_limits()
+    assert info.value.key == "simulation.step_s"
+    assert "1e+10 RK4 steps" in str(info.value) and "2e+09" in str(info.value)
+    sc.with_changes({"simulation.method": "dop853"}).check_limits()
+
+
+# ---------------------------------------------------------------------------------------------
+# Property: the Python checks are at least as strict as the core's, and never crash
+# ---------------------------------------------------------------------------------------------
+_numbers = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.floats(min_value=-1e3, max_value=1e3),
+    st.integers(min_value=-10, max_value=10),
+    st.sampled_from([0.0, 1e-300, 1e300, -0.0, 0.5, 2.0]),
+)
+_values = st.one_of(
+    _numbers,
+    st.booleans(),
+    st.text(max_size=6),
+    st.lists(_numbers, min_size=0, max_size=4),
+    st.lists(st.lists(_numbers, min_size=3, max_size=3), min_size=3, max_size=3),
+    st.none(),
+)
+_paths = st.sampled_from([f"{t}.{k}" for t, keys in SCHEMA.items() for k in keys] + ["antenna", "spacecraft.bogus", "bogus.key"])
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(changes=st.dictionaries(_paths, _values, min_size=1, max_size=3))
+def test_random_changes_give_a_valid_scenario_or_a_config_error(paper, changes):
+    try:
+        sc = paper.with_changes(changes)
+    except dd.ConfigError as e:
+        assert str(e) and "\n" not in str(e) and e.key
+        return
+    # whatever Python accepts the core accepts too
+    _core.validate(sc.to_json())
+    assert dd.Scenario.from_toml_str(sc.to_toml()) == sc
+
+
+_log_floats = st.floats(min_value=-300, max_value=300).map(lambda e: 10.0**e)
+
+
+@settings(max_examples=200, deadline=None)
+@given(th=_log_floats, r0=_log_floats, rk=_log_floats)
+def test_extreme_drum_geometry_is_either_refused_or_accepted_by_both(paper, th, r0, rk):
+    try:
+        sc = paper.with_changes(
+            {"antenna.tape_thickness_m": th, "antenna.drum_core_radius_m": r0, "antenna.ring_radius_m": rk}
+        )
+    except dd.ConfigError as e:
+        assert e.key.startswith("antenna.")
+        return
+    _core.validate(sc.to_json())
