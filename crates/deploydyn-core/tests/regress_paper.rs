@@ -47,3 +47,61 @@ fn regress_batch_is_deterministic_across_thread_counts() {
         assert!(a.data.iter().zip(&b.data).all(|(x, y)| x.to_bits() == y.to_bits()));
     }
 }
+
+/// A carried body whose inertia drives Θ^C indefinite at t = 2 s: the run stops with a clear
+/// error naming the time, keeps the rows computed before it, and reports "failed".
+#[test]
+fn regress_indefinite_inertia_mid_run_fails_cleanly_with_rows_kept() {
+    use deploydyn_core::mass::{MassProps, MassPropsProvider};
+    use nalgebra::Matrix3;
+    #[derive(Clone)]
+    struct Shrinking;
+    impl MassPropsProvider for Shrinking {
+        fn name(&self) -> &str {
+            "shrinking"
+        }
+        fn mass_props(&self, t: f64) -> MassProps {
+            let mut p = MassProps::zero();
+            // carrier J = diag(4, 4, 6); this removes 2 kg m^2/s from Jxx: indefinite after 2 s
+            p.inertia_kgm2 = Matrix3::from_diagonal(&nalgebra::Vector3::new(-2.0 * t, 0.0, 0.0));
+            p.inertia_dot_kgm2_s = Matrix3::from_diagonal(&nalgebra::Vector3::new(-2.0, 0.0, 0.0));
+            p
+        }
+    }
+    for method in ["rk4", "dop853"] {
+        let mut s = ScenarioSpec::paper();
+        s.antenna = None;
+        s.simulation.method = method.into();
+        s.simulation.t_end_s = 5.0;
+        let out = deploydyn_core::sim::run_with(&s, Shrinking, true).unwrap();
+        let sm = &out.summary;
+        assert_eq!(sm.status, RunStatus::Failed, "{method}");
+        let msg = sm.message.as_deref().unwrap();
+        assert!(msg.contains("not positive definite"), "{msg}");
+        let t_fail = sm.t_fail_s.unwrap();
+        // t_fail is the last good time: the start of the step whose stage met the singular
+        // tensor (RK4: within one 1 ms step of 2 s; DOP853: its last accepted step)
+        let lo = if method == "rk4" { 1.998 } else { 1.0 };
+        assert!(t_fail > lo && t_fail <= 2.0, "{method}: {t_fail}");
+        // rows up to the failure are kept (output every 0.1 s)
+        let expect = (t_fail / 0.1).floor() as u64 + 1;
+        assert!(sm.n_rows == expect || sm.n_rows == expect + 1, "{method}: {} rows", sm.n_rows);
+        assert_eq!(out.data.len() as u64, sm.n_rows * 27);
+    }
+}
+
+/// A torque that overflows the state: a failed run with a non-finite message, never a panic.
+#[test]
+fn regress_overflowing_state_fails_as_non_finite() {
+    for method in ["rk4", "dop853"] {
+        let mut s = ScenarioSpec::paper();
+        s.antenna = None;
+        s.simulation.method = method.into();
+        s.simulation.t_end_s = 10.0;
+        s.torque.constant_body_nm = [1e306, 1e306, 0.0];
+        let out = run(&s, true).unwrap();
+        assert_eq!(out.summary.status, RunStatus::Failed, "{method}");
+        let msg = out.summary.message.unwrap();
+        assert!(msg.contains("non-finite") || msg.contains("collapsed"), "{method}: {msg}");
+    }
+}
