@@ -14,8 +14,9 @@ PY          := $(VENV)/bin/python
 PIP         := $(PY) -m pip --disable-pip-version-check
 PYTHON3     ?= python3
 
-RUNTIME_REQS := "maturin>=1.7,<2" "numpy>=1.26" "matplotlib>=3.8" "tomli-w>=1.0"
-TEST_REQS    := "pytest>=8" "hypothesis>=6.100" "scipy>=1.11"
+RUNTIME_REQS := "maturin>=1.7,<2" "numpy>=1.26" "matplotlib>=3.8" "tomli-w>=1.0" "plotly>=7.2" \
+                "dask[distributed]>=2024.8" "pandas>=2.0" "pyarrow>=14"
+TEST_REQS    := "pytest>=8" "hypothesis>=6.100" "scipy>=1.11" "ccsds-ndm-py>=0.0.9" "playwright>=1.66"
 
 STAMP_VENV  := $(VENV)/.stamp-venv
 STAMP_RT    := $(VENV)/.stamp-runtime
@@ -40,13 +41,14 @@ $(STAMP_VENV):
 	@touch $@
 
 deps: $(STAMP_RT)
-$(STAMP_RT): $(STAMP_VENV) pyproject.toml
+$(STAMP_RT): $(STAMP_VENV) pyproject.toml Makefile
 	$(PIP) install --quiet $(RUNTIME_REQS)
 	@touch $@
 
 test-deps: $(STAMP_TEST)
 $(STAMP_TEST): $(STAMP_RT) pyproject.toml
 	$(PIP) install --quiet $(TEST_REQS)
+	bash tools/install_chromium.sh
 	@touch $@
 
 # Release build of the PyO3 extension, installed into .venv (editable: the Python sources in

@@ -224,7 +224,7 @@ def test_to_csv_round_trips_every_bit(fast_result, tmp_path):
 
 
 def test_write_and_load_results_round_trip(fast_result, tmp_path):
-    out = write_results(fast_result, tmp_path / "run", figures=False)
+    out = write_results(fast_result, tmp_path / "run", figures=False, aem=False, report=False)
     assert sorted(p.name for p in out.iterdir()) == ["summary.json", "timeseries.csv"]
     res = dd.load_results(out)
     np.testing.assert_array_equal(res.data, fast_result.data)
@@ -265,7 +265,7 @@ def test_a_failure_while_writing_leaves_nothing(fast_result, tmp_path, monkeypat
 
 @pytest.fixture
 def written(fast_result, tmp_path):
-    return write_results(fast_result, tmp_path / "run", figures=False)
+    return write_results(fast_result, tmp_path / "run", figures=False, aem=False, report=False)
 
 
 def test_load_results_rejects_a_missing_directory_or_file(tmp_path, written):

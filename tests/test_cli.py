@@ -63,7 +63,11 @@ def test_run_paper_scenario_writes_every_contract_file(tmp_path):
     out = tmp_path / "paper"
     proc = run_cli("run", "--out", str(out), "--force")
     assert proc.returncode == 0, proc.stderr
-    assert sorted(p.name for p in out.iterdir()) == sorted(FIGURES + ["summary.json", "timeseries.csv"])
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        FIGURES + ["summary.json", "timeseries.csv", "attitude.aem", "report.html"]
+    )
+    assert (out / "attitude.aem").read_text().startswith("CCSDS_AEM_VERS = 2.0")
+    assert (out / "report.html").stat().st_size < 15e6
     lines = (out / "timeseries.csv").read_text().splitlines()
     assert lines[0] == CONTRACT_HEADER
     assert len(lines) == 1 + 3001
@@ -77,7 +81,7 @@ def test_run_paper_scenario_writes_every_contract_file(tmp_path):
     for name in FIGURES:
         assert (out / name).read_bytes()[:4] == b"\x89PNG"
     # the summary table
-    for label in ("final Krylov [deg]", "turn [deg]", "max |omega| [rad/s]", "max dKN", "engine time [s]", str(out)):
+    for label in ("final Krylov [deg]", "total turn [deg]", "max |omega| [rad/s]", "max dKN", "engine time [s]", str(out)):
         assert label in proc.stdout, label
     assert debris(tmp_path) == []
     res = dd.load_results(out)
@@ -180,7 +184,7 @@ def test_existing_output_is_refused_unless_force(tmp_path):
     (out / "notes.txt").write_text("keep me")
     assert_usage_error(run_cli("run", "--out", str(out), *_sets(FAST)), "not empty", "--force")
     assert (out / "notes.txt").read_text() == "keep me"
-    proc = run_cli("run", "--out", str(out), "--force", "--quiet", "--no-figures", *_sets(FAST))
+    proc = run_cli("run", "--out", str(out), "--force", "--quiet", "--no-figures", "--no-aem", "--no-report", *_sets(FAST))
     assert proc.returncode == 0, proc.stderr
     assert sorted(p.name for p in out.iterdir()) == ["summary.json", "timeseries.csv"]
     assert debris(tmp_path) == []
@@ -260,6 +264,22 @@ def test_signal_during_a_long_run_leaves_nothing(tmp_path, sig, code):
     assert stderr.strip().splitlines() == [f"deploydyn: interrupted by {signal.Signals(sig).name}; nothing written to {out}"]
     assert waited < 5.0
     assert list(tmp_path.iterdir()) == []
+
+
+def test_report_rebuilds_report_and_aem_from_saved_results(tmp_path):
+    out = tmp_path / "r"
+    assert run_cli("run", "--out", str(out), "--quiet", "--no-figures", *_sets(FAST)).returncode == 0
+    aem_before = (out / "attitude.aem").read_text().splitlines()
+    (out / "report.html").unlink()
+    proc = run_cli("report", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert (out / "report.html").stat().st_size > 1e6
+    # same data lines (the creation date differs)
+    after = (out / "attitude.aem").read_text().splitlines()
+    assert [l for l in after if not l.startswith("CREATION_DATE")] == [
+        l for l in aem_before if not l.startswith("CREATION_DATE")
+    ]
+    assert_usage_error(run_cli("report", str(tmp_path / "missing")), "does not exist")
 
 
 def test_version_flag():

@@ -1,4 +1,4 @@
-"""Command line: ``deploydyn run | config | plot``.
+"""Command line: ``deploydyn run | config | plot | report | sweep | sweep-export | sweep-plot``.
 
 Exit codes: 0 success (also a run flagged "inaccurate", with a warning), 1 a run that failed
 numerically (its partial result is still written) or an unexpected I/O error, 2 bad input
@@ -13,6 +13,7 @@ import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Sequence
 from typing import Any, NoReturn
 
@@ -63,7 +64,9 @@ def _build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quiet", action="store_true", help="print no summary table")
     r.add_argument("--json", action="store_true", help="print summary.json to stdout instead of the table")
     r.add_argument("--max-rows", type=int, default=None, metavar="N", help="refuse runs with more output rows (default 10000000)")
-    r.add_argument("--no-figures", action="store_true", help="write only timeseries.csv and summary.json")
+    r.add_argument("--no-figures", action="store_true", help="do not draw the PNG figures")
+    r.add_argument("--no-aem", action="store_true", help="do not write attitude.aem (CCSDS AEM v2)")
+    r.add_argument("--no-report", action="store_true", help="do not write report.html")
 
     c = sub.add_parser("config", help="print scenarios as TOML")
     csub = c.add_subparsers(dest="config_command", metavar="WHAT", parser_class=_Parser)
@@ -76,6 +79,15 @@ def _build_parser() -> argparse.ArgumentParser:
     pl.add_argument("directory", metavar="DIR")
     pl.add_argument("--format", choices=("png", "svg", "pdf"), default="png")
     pl.add_argument("--quiet", action="store_true")
+
+    rp = sub.add_parser("report", help="(re)build report.html (and attitude.aem) of a result directory")
+    rp.add_argument("directory", metavar="DIR")
+    rp.add_argument("--no-aem", action="store_true", help="do not rewrite attitude.aem")
+    rp.add_argument("--quiet", action="store_true")
+
+    from .sweep_cli import add_subcommands
+
+    add_subcommands(sub)
     return p
 
 
@@ -100,41 +112,6 @@ def _load_scenario(path: str | None, sets: Sequence[str]) -> Any:
 # --------------------------------------------------------------------------------------------
 # run
 # --------------------------------------------------------------------------------------------
-def _fmt(x: Any, spec: str = ".6g") -> str:
-    if isinstance(x, (int, float)) and not isinstance(x, bool):
-        return format(x, spec)
-    return "-"
-
-
-def _table(res: Any, out: str) -> str:
-    s = res.summary
-    final = s.get("final") or {}
-    kry = final.get("krylov_deg") or [None] * 3
-    turn = s.get("turn_deg") or [None] * 3
-    sim = res.scenario.to_dict()["simulation"] if res.scenario is not None else {}
-    method = str(s.get("method") or sim.get("method", "")).upper()
-    step = f" h={sim['step_s']:g} s" if sim.get("method") == "rk4" else f" rtol={sim.get('rtol', 0):g}"
-    w = 22
-    lines = [
-        f"deploydyn {s.get('deploydyn_version', '')}: {method}{step}, t_end={_fmt(sim.get('t_end_s'), 'g')} s, "
-        f"status {s.get('status')}",
-        f"{'':<{w}}{'roll':>14}{'pitch':>14}{'yaw':>14}",
-        f"{'final Krylov [deg]':<{w}}" + "".join(f"{_fmt(v, '.6f'):>14}" for v in kry),
-        f"{'turn [deg]':<{w}}" + "".join(f"{_fmt(v, '.6f'):>14}" for v in turn),
-    ]
-    if len(res):
-        wmax = [float(max(abs(res[c].min()), abs(res[c].max()))) for c in ("wx_rad_s", "wy_rad_s", "wz_rad_s")]
-        lines.append(f"{'max |omega| [rad/s]':<{w}}" + "".join(f"{v:>14.6g}" for v in wmax))
-    lines += [
-        f"{'max dKN [kg m^2/s]':<{w}}{_fmt(s.get('max_dKN_kgm2_s'), '.3e'):>14}"
-        f"   (max |Kr| {_fmt(s.get('max_Kr_kgm2_s'), '.4g')} kg m^2/s)",
-        f"{'engine time [s]':<{w}}{_fmt(s.get('engine_wall_s'), '.4f'):>14}"
-        f"   ({_fmt(s.get('steps'), 'd')} steps, {_fmt(s.get('rhs_evals'), 'd')} rhs evaluations)",
-        f"{'output':<{w}}{out}  ({len(res)} rows)",
-    ]
-    return "\n".join(lines)
-
-
 def _run_engine(sc: Any, max_rows: int) -> Any:
     """Run the simulation on a worker thread so that SIGINT/SIGTERM are handled at once."""
     from .api import simulate
@@ -163,15 +140,27 @@ def _cmd_run(args: argparse.Namespace) -> int:
     max_rows = DEFAULT_MAX_ROWS if args.max_rows is None else args.max_rows
     if max_rows < 1:
         raise ConfigError("--max-rows", message=f"--max-rows: {max_rows!r} must be >= 1")
+    t0 = time.perf_counter()
     sc = _load_scenario(args.scenario, args.sets)
     sc.check_limits(max_rows)
     check_output_dir(args.out, args.force)  # refuse before spending time on the run
     res = _run_engine(sc, max_rows)
-    target = write_results(res, args.out, force=args.force, figures=not args.no_figures)
+    res.summary["wall_s"] = time.perf_counter() - t0  # validation + engine + Python, before writing
+    target = write_results(
+        res,
+        args.out,
+        force=args.force,
+        figures=not args.no_figures,
+        aem=not args.no_aem,
+        report=not args.no_report,
+        wall_s=res.summary["wall_s"],
+    )
     if args.json:
         sys.stdout.write(summary_json(res))
     elif not args.quiet:
-        print(_table(res, os.path.relpath(target) if not os.path.isabs(args.out) else str(target)))
+        from .summary_table import format_summary
+
+        print(format_summary(res.summary, os.path.relpath(target) if not os.path.isabs(args.out) else str(target)))
     if res.status == "failed":
         t_fail = res.summary.get("t_fail_s")
         known = isinstance(t_fail, (int, float)) and math.isfinite(t_fail)
@@ -207,6 +196,26 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_report(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .io import load_results
+    from .report import REPORT_NAME, write_report
+
+    res = load_results(args.directory)
+    written = [Path(args.directory) / REPORT_NAME]
+    write_report(res, written[0])
+    if not args.no_aem:
+        from .aem import AEM_NAME, write_aem
+
+        written.append(Path(args.directory) / AEM_NAME)
+        write_aem(res, written[1])
+    if not args.quiet:
+        for p in written:
+            print(p)
+    return EXIT_OK
+
+
 def _install_handlers() -> dict[int, Any]:
     def handler(signum: int, frame: Any) -> None:
         raise _Interrupted(signum)
@@ -236,7 +245,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                 return _cmd_run(args)
             if args.command == "config":
                 return _cmd_config(args, parser)
-            return _cmd_plot(args)
+            if args.command == "report":
+                return _cmd_report(args)
+            if args.command == "plot":
+                return _cmd_plot(args)
+            return int(args.sweep_func(args))
         except _UsageError as e:
             _err(str(e))
             return EXIT_USAGE

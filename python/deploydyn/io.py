@@ -137,8 +137,12 @@ def write_results(
     force: bool = False,
     figures: bool = True,
     fmt: str = "png",
+    aem: bool = True,
+    report: bool = True,
+    wall_s: float | None = None,
 ) -> Path:
-    """Write ``timeseries.csv``, ``summary.json`` and the figures into ``out``, atomically.
+    """Write ``timeseries.csv``, ``summary.json``, the figures, ``attitude.aem`` (CCSDS AEM v2)
+    and ``report.html`` into ``out``, atomically.
 
     The files are written into ``.<name>.tmp-<pid>`` beside ``out`` and renamed into place only
     when all are complete. An existing non-empty ``out`` is refused unless ``force``; then it is
@@ -156,6 +160,14 @@ def write_results(
             from .plots import write_figures
 
             write_figures(result, tmp, fmt=fmt)
+        if aem:
+            from .aem import AEM_NAME, write_aem
+
+            write_aem(result, tmp / AEM_NAME)
+        if report:
+            from .report import REPORT_NAME, write_report
+
+            write_report(result, tmp / REPORT_NAME, wall_s=wall_s)
         write_summary(result, tmp / SUMMARY_NAME)  # last: its presence marks a complete set
         with _signals_blocked():
             check_output_dir(target, force)  # the situation may have changed during the run

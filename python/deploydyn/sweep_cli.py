@@ -1,0 +1,242 @@
+"""Command line of sweeps: ``deploydyn sweep | sweep-export | sweep-plot``.
+
+``add_subcommands(subparsers)`` registers the three commands on the ``deploydyn`` parser; each
+sets ``args.sweep_func``, which returns the exit code::
+
+    deploydyn sweep SWEEP.toml --out DIR [--dask-local N | --scheduler URL] [--restart]
+                                         [--chunk N] [--threads N] [--quiet]
+    deploydyn sweep-export DIR --format csv|parquet [--output PATH]
+    deploydyn sweep-plot DIR --x KEY --y METRIC [--z METRIC] [--agg mean|median|min|max]
+                             [--output PATH]
+
+Exit codes: 0 done (failed runs are recorded in the ledger, with a warning), 1 runs that could
+not be carried out (Dask trouble; rerun to retry them), 2 bad input (one line naming the key,
+the value and what is allowed), 130/143 interrupted by SIGINT/SIGTERM (the ledger keeps every
+committed chunk; rerun the same command to resume).
+
+``python -m deploydyn.sweep_cli sweep ...`` runs the same commands stand-alone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+import threading
+from collections.abc import Sequence
+from typing import Any, NoReturn
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_USAGE = 2
+
+
+def _err(message: str) -> None:
+    sys.stderr.write("deploydyn: error: " + " ".join(str(message).split()) + "\n")
+    sys.stderr.flush()
+
+
+def add_subcommands(subparsers: Any) -> None:
+    """Register ``sweep``, ``sweep-export`` and ``sweep-plot`` on a ``add_subparsers()`` object."""
+    s = subparsers.add_parser(
+        "sweep",
+        help="run a sweep file (random or grid) into a resumable results ledger DIR/sweep.sqlite",
+        description="Run every scenario of a sweep file and record one row per run in DIR/sweep.sqlite. "
+        "Rerunning the same command resumes; a changed sweep file is refused unless --restart.",
+    )
+    s.add_argument("sweep_file", metavar="SWEEP.toml", help="sweep file (base, [sampling], [vary], [metrics])")
+    s.add_argument("--out", required=True, metavar="DIR", help="directory of the ledger (sweep.sqlite)")
+    where = s.add_mutually_exclusive_group()
+    where.add_argument(
+        "--dask-local", type=int, default=None, metavar="N", help="run on a Dask LocalCluster of N worker processes"
+    )
+    where.add_argument(
+        "--scheduler", default=None, metavar="URL", help="run on an existing Dask cluster, e.g. tcp://host:8786"
+    )
+    s.add_argument("--restart", action="store_true", help="discard an existing ledger in DIR and start over")
+    s.add_argument("--chunk", type=int, default=None, metavar="N", help="runs per chunk, task and commit (default 100)")
+    s.add_argument(
+        "--threads",
+        type=int,
+        default=None,
+        metavar="N",
+        help="core threads per chunk (default: all cores locally, 1 per Dask task)",
+    )
+    s.add_argument("--quiet", action="store_true", help="print neither the plan nor progress")
+    s.set_defaults(sweep_func=_cmd_sweep)
+
+    e = subparsers.add_parser("sweep-export", help="write a sweep ledger as CSV or Parquet")
+    e.add_argument("directory", metavar="DIR")
+    e.add_argument("--format", required=True, choices=("csv", "parquet"))
+    e.add_argument("--output", default=None, metavar="PATH", help="output file (default DIR/sweep.csv|.parquet)")
+    e.set_defaults(sweep_func=_cmd_export)
+
+    p = subparsers.add_parser(
+        "sweep-plot",
+        help="scatter of a metric against a key, or a heatmap over two grid keys",
+        description="--x KEY --y METRIC: scatter coloured by status (or by --z METRIC). With --x and --y "
+        "both grid keys of a grid sweep: a heatmap of --z METRIC over the grid.",
+    )
+    p.add_argument("directory", metavar="DIR")
+    p.add_argument("--x", required=True, metavar="KEY", help="x axis: a varied key (or any column)")
+    p.add_argument("--y", required=True, metavar="METRIC", help="y axis: a metric (or a second grid key for a heatmap)")
+    p.add_argument("--z", default=None, metavar="METRIC", help="heatmap value, or the colour of the scatter points")
+    p.add_argument(
+        "--agg",
+        default="mean",
+        choices=("mean", "median", "min", "max"),
+        help="heatmap: how runs sharing a cell are combined (default mean)",
+    )
+    p.add_argument("--output", default=None, metavar="PATH", help="image file, .png/.svg/.pdf (default in DIR)")
+    p.set_defaults(sweep_func=_cmd_plot)
+
+
+# --------------------------------------------------------------------------------------------
+# sweep
+# --------------------------------------------------------------------------------------------
+class _Stop(threading.Event):
+    signum: int | None = None
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .config import ConfigError
+    from .sweeps import DEFAULT_CHUNK, SweepInterrupted, SweepRuntimeError, engine_busy, run_sweep
+
+    stop = _Stop()
+
+    def handler(signum: int, frame: Any) -> None:
+        if stop.is_set():  # a second signal: stop waiting for the shutdown
+            raise KeyboardInterrupt
+        stop.signum = signum
+        stop.set()
+
+    old: dict[int, Any] = {}
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            old[sig] = signal.signal(sig, handler)
+    try:
+        rep = run_sweep(
+            args.sweep_file,
+            args.out,
+            restart=args.restart,
+            chunk=DEFAULT_CHUNK if args.chunk is None else args.chunk,
+            threads=args.threads,
+            dask_local=args.dask_local,
+            scheduler=args.scheduler,
+            stop=stop,
+            quiet=args.quiet,
+        )
+    except (SweepInterrupted, KeyboardInterrupt) as e:
+        signum = stop.signum or signal.SIGINT
+        name = signal.Signals(signum).name
+        ledger = getattr(e, "ledger", None)
+        if ledger is not None:
+            tail = (
+                f"; {e.in_ledger} of {e.planned} runs are in {ledger}; rerun the same command to resume"
+            )
+        else:
+            tail = "; nothing written" if not isinstance(e, KeyboardInterrupt) else ""
+        sys.stderr.write(f"deploydyn: sweep interrupted by {name}{tail}\n")
+        sys.stderr.flush()
+        code = 128 + int(signum)
+        if engine_busy():  # the engine thread is inside the core: do not wait for its chunk
+            sys.stdout.flush()
+            os._exit(code)
+        return code
+    except ConfigError as e:
+        _err(str(e))
+        return EXIT_USAGE
+    except SweepRuntimeError as e:
+        _err(str(e))
+        return EXIT_FAILED
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
+
+    counts = rep.status_counts
+    total = sum(counts.values())
+    parts = ", ".join(f"{counts.get(k, 0)} {k}" for k in ("ok", "inaccurate", "failed"))
+    rate = f" ({rep.ran / rep.wall_s:.0f} runs/s)" if rep.ran and rep.wall_s > 0 else ""
+    if not args.quiet:
+        print(
+            f"sweep: {total} of {rep.planned} runs in {rep.ledger} ({parts}); this call ran {rep.ran} "
+            f"in {rep.wall_s:.1f} s{rate}"
+        )
+    if counts.get("failed"):
+        sys.stderr.write(
+            f"deploydyn: warning: {counts['failed']} runs failed; their messages are in the error column\n"
+        )
+    if rep.lost:
+        _err(
+            f"{rep.lost} runs were not completed ({rep.lost_errors[0]}); rerun the same command to retry them"
+        )
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------------------------
+# sweep-export, sweep-plot
+# --------------------------------------------------------------------------------------------
+def _cmd_export(args: argparse.Namespace) -> int:
+    from .sweeps import SweepError, SweepRuntimeError, export_sweep
+
+    try:
+        path = export_sweep(args.directory, args.format, args.output)
+    except SweepError as e:
+        _err(str(e))
+        return EXIT_USAGE
+    except SweepRuntimeError as e:
+        _err(str(e))
+        return EXIT_FAILED
+    print(path)
+    return EXIT_OK
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from .sweeps import SweepError, plot_sweep
+
+    try:
+        path = plot_sweep(args.directory, args.x, args.y, args.z, agg=args.agg, output=args.output)
+    except SweepError as e:
+        _err(str(e))
+        return EXIT_USAGE
+    print(path)
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------------------------
+# Stand-alone entry: python -m deploydyn.sweep_cli
+# --------------------------------------------------------------------------------------------
+class _UsageError(Exception):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        raise _UsageError(message)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = _Parser(prog="deploydyn", description="deploydyn sweeps")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    add_subcommands(sub)
+    try:
+        args = p.parse_args(argv)
+    except _UsageError as e:
+        _err(str(e))
+        return EXIT_USAGE
+    if getattr(args, "sweep_func", None) is None:
+        p.print_help(sys.stderr)
+        return EXIT_USAGE
+    try:
+        return int(args.sweep_func(args))
+    except BrokenPipeError:
+        return EXIT_OK
+    except OSError as e:
+        _err(f"{e.filename}: {e.strerror or e}" if e.filename else str(e))
+        return EXIT_FAILED
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
