@@ -16,12 +16,11 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import psutil
-import pytest
+from deploydyn.sweeps import load_timeseries, run_sweep
 from distributed import Client, LocalCluster
-from test_sweeps import BASE_RK4, issue_sweep, ledger_rows, same_results, interrupt_and_resume, sweep_cli
-
-from deploydyn.sweeps import run_sweep
+from test_sweeps import BASE_RK4, interrupt_and_resume, issue_sweep, ledger_rows, same_results, sweep_cli
 
 
 def local_cluster(n: int = 2) -> LocalCluster:
@@ -79,14 +78,30 @@ def test_dask_local_cli_sigint_shuts_down_and_resumes(tmp_path: Path) -> None:
 
 
 def test_scheduler_option_uses_an_existing_cluster(tmp_path: Path) -> None:
-    p = issue_sweep(tmp_path, n=24)
+    """--scheduler: the CLI connects to a cluster it did not start; the time series made on the
+    workers come back and are written next to the ledger."""
+    p = issue_sweep(tmp_path, n=24, every=50)
     with local_cluster() as cluster:
-        r = sweep_cli("sweep", str(p), "--out", str(tmp_path / "remote"), "--scheduler", cluster.scheduler_address, "--chunk", "5")
+        r = sweep_cli(
+            "sweep",
+            str(p),
+            "--out",
+            str(tmp_path / "remote"),
+            "--scheduler",
+            cluster.scheduler_address,
+            "--chunk",
+            "5",
+        )
         assert r.returncode == 0, r.stderr
         assert f"Dask scheduler {cluster.scheduler_address}" in r.stdout
         assert "sweep: 24 of 24 runs" in r.stdout
     run_sweep(p, tmp_path / "local", quiet=True)
     same_results(ledger_rows(tmp_path / "remote"), ledger_rows(tmp_path / "local"))
+    for rid in (0, 23):
+        a, b = load_timeseries(tmp_path / "remote", rid), load_timeseries(tmp_path / "local", rid)
+        assert list(a) == list(b) and len(a["t_s"]) == 7  # t = 0, 50, ..., 300
+        for c in a:
+            np.testing.assert_array_equal(a[c], b[c])
 
 
 def test_unreachable_scheduler_is_a_one_line_error(tmp_path: Path) -> None:
@@ -98,9 +113,22 @@ def test_unreachable_scheduler_is_a_one_line_error(tmp_path: Path) -> None:
     env = dict(os.environ, DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT="1s")
     t0 = time.monotonic()
     r = subprocess.run(
-        [sys.executable, "-m", "deploydyn.sweep_cli", "sweep", str(issue_sweep(tmp_path, n=4)), "--out",
-         str(tmp_path / "o"), "--scheduler", f"tcp://127.0.0.1:{port}"],
-        capture_output=True, text=True, timeout=60, env=env, stdin=subprocess.DEVNULL,
+        [
+            sys.executable,
+            "-m",
+            "deploydyn",
+            "sweep",
+            str(issue_sweep(tmp_path, n=4)),
+            "--out",
+            str(tmp_path / "o"),
+            "--scheduler",
+            f"tcp://127.0.0.1:{port}",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env=env,
+        stdin=subprocess.DEVNULL,
     )
     assert r.returncode == 1, r.stderr
     assert f"--scheduler tcp://127.0.0.1:{port}: cannot connect" in r.stderr

@@ -13,13 +13,20 @@ import threading
 import time
 from pathlib import Path
 
+import deploydyn as dd
 import numpy as np
 import pandas as pd
 import pytest
-
-import deploydyn as dd
 from deploydyn.ledger import METRICS
-from deploydyn.sweeps import Sweep, SweepError, SweepInterrupted, load_sweep, load_timeseries, run_sweep
+from deploydyn.sweeps import (
+    Sweep,
+    SweepError,
+    SweepInterrupted,
+    load_sweep,
+    load_timeseries,
+    plot_sweep,
+    run_sweep,
+)
 
 #: Fast base for runs: the paper scenario with DOP853 at rtol 1e-8 (about a millisecond a run).
 BASE_FAST = '[simulation]\nmethod = "dop853"\nrtol = 1e-8\n'
@@ -66,7 +73,7 @@ def issue_sweep(tmp: Path, n: int = 20, every: float = 0, base: str = BASE_FAST)
 def sweep_cli(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
     env = dict(os.environ, MPLBACKEND="Agg")
     return subprocess.run(
-        [sys.executable, "-m", "deploydyn.sweep_cli", *args],
+        [sys.executable, "-m", "deploydyn", *args],
         capture_output=True,
         text=True,
         timeout=timeout,
@@ -141,9 +148,7 @@ def test_distribution_moments() -> None:
 
 
 def test_grid_is_the_cartesian_product(tmp_path: Path) -> None:
-    text = GRID_SWEEP.replace(
-        '[vary]\n', '[vary]\n"simulation.method" = { values = ["rk4", "dop853"] }\n'
-    )
+    text = GRID_SWEEP.replace("[vary]\n", '[vary]\n"simulation.method" = { values = ["rk4", "dop853"] }\n')
     sw = Sweep.from_file(write_sweep(tmp_path, text))
     rows = sw.sample()
     assert sw.mode == "grid" and sw.n_runs == len(rows) == 2 * 3 * 4
@@ -163,34 +168,110 @@ R0 = '"initial.rate_rel_orbital_rad_s[0]"'
 @pytest.mark.parametrize(
     ("text", "expected"),
     [
-        (HEAD + "[vary]\n" + R0 + " = { uniform = [0, 1] }\n[extra]\n", ["extra:", "not a sweep-file key", "allowed: base, sampling, vary, metrics"]),
-        ('base = "paper"\n[sampling]\nn = 3\n[vary]\n' + R0 + " = { uniform = [0, 1] }\n", ["sampling.mode:", '"random" | "grid"']),
-        ('base = "paper"\n[sampling]\nmode = "latin"\nn = 3\n[vary]\n' + R0 + " = { uniform = [0, 1] }\n", ["sampling.mode: 'latin'", '"random" | "grid"']),
-        ('base = "paper"\n[sampling]\nmode = "random"\n[vary]\n' + R0 + " = { uniform = [0, 1] }\n", ["sampling.n: is missing"]),
-        ('base = "paper"\n[sampling]\nmode = "random"\nn = 2.5\n[vary]\n' + R0 + " = { uniform = [0, 1] }\n", ["sampling.n: 2.5", "an integer from 1"]),
-        ('base = "paper"\n[sampling]\nmode = "random"\nn = 3\nseed = -1\n[vary]\n' + R0 + " = { uniform = [0, 1] }\n", ["sampling.seed: -1", "integer >= 0"]),
-        (GHEAD + "n = 4\n[vary]\n" + R0 + " = { values = [0.0, 0.01] }\n", ["sampling.n: 4", "only for random mode"]),
-        (GHEAD + "[vary]\n" + R0 + " = { uniform = [-0.05, 0.05] }\n", ['vary."initial.rate_rel_orbital_rad_s[0]".uniform:', "not allowed in grid mode", "allowed: { values = [v1, v2, ...] }"]),
-        (GHEAD + "[vary]\n" + R0 + " = { normal = [0, 0.01] }\n", ["normal distribution, not allowed in grid mode"]),
-        (HEAD + "[vary]\n" + R0 + " = { uniform = [0.05, -0.05] }\n", ["uniform: [0.05, -0.05] needs lo < hi", "allowed: [lo, hi]"]),
+        (
+            HEAD + "[vary]\n" + R0 + " = { uniform = [0, 1] }\n[extra]\n",
+            ["extra:", "not a sweep-file key", "allowed: base, sampling, vary, metrics"],
+        ),
+        (
+            'base = "paper"\n[sampling]\nn = 3\n[vary]\n' + R0 + " = { uniform = [0, 1] }\n",
+            ["sampling.mode:", '"random" | "grid"'],
+        ),
+        (
+            'base = "paper"\n[sampling]\nmode = "latin"\nn = 3\n[vary]\n' + R0 + " = { uniform = [0, 1] }\n",
+            ["sampling.mode: 'latin'", '"random" | "grid"'],
+        ),
+        (
+            'base = "paper"\n[sampling]\nmode = "random"\n[vary]\n' + R0 + " = { uniform = [0, 1] }\n",
+            ["sampling.n: is missing"],
+        ),
+        (
+            'base = "paper"\n[sampling]\nmode = "random"\nn = 2.5\n[vary]\n'
+            + R0
+            + " = { uniform = [0, 1] }\n",
+            ["sampling.n: 2.5", "an integer from 1"],
+        ),
+        (
+            'base = "paper"\n[sampling]\nmode = "random"\nn = 3\nseed = -1\n[vary]\n'
+            + R0
+            + " = { uniform = [0, 1] }\n",
+            ["sampling.seed: -1", "integer >= 0"],
+        ),
+        (
+            GHEAD + "n = 4\n[vary]\n" + R0 + " = { values = [0.0, 0.01] }\n",
+            ["sampling.n: 4", "only for random mode"],
+        ),
+        (
+            GHEAD + "[vary]\n" + R0 + " = { uniform = [-0.05, 0.05] }\n",
+            [
+                'vary."initial.rate_rel_orbital_rad_s[0]".uniform:',
+                "not allowed in grid mode",
+                "allowed: { values = [v1, v2, ...] }",
+            ],
+        ),
+        (
+            GHEAD + "[vary]\n" + R0 + " = { normal = [0, 0.01] }\n",
+            ["normal distribution, not allowed in grid mode"],
+        ),
+        (
+            HEAD + "[vary]\n" + R0 + " = { uniform = [0.05, -0.05] }\n",
+            ["uniform: [0.05, -0.05] needs lo < hi", "allowed: [lo, hi]"],
+        ),
         (HEAD + "[vary]\n" + R0 + " = { normal = [0.0, 0.0] }\n", ["normal: [0.0, 0.0] needs std > 0"]),
         (HEAD + "[vary]\n" + R0 + " = { uniform = [0.0] }\n", ["uniform: [0.0] is not [lo, hi]"]),
         (HEAD + "[vary]\n" + R0 + " = { uniform = [0, 1], normal = [0, 1] }\n", ["exactly one distribution"]),
-        (HEAD + "[vary]\n" + R0 + " = { gauss = [0, 1] }\n", ["gauss: [0, 1] is not a distribution", "uniform | normal | values"]),
+        (
+            HEAD + "[vary]\n" + R0 + " = { gauss = [0, 1] }\n",
+            ["gauss: [0, 1] is not a distribution", "uniform | normal | values"],
+        ),
         (HEAD + "[vary]\n" + R0 + " = 0.01\n", ["is a float, expected a table"]),
-        (HEAD + '[vary]\n"deployment.duraton_s" = { uniform = [100, 200] }\n', ["is not a scenario key (did you mean 'deployment.duration_s'?)"]),
-        (HEAD + '[vary]\n"initial.rate_rel_orbital_rad_s" = { uniform = [0, 1] }\n', ["is an array of 3 values", '"initial.rate_rel_orbital_rad_s[0]"']),
-        (HEAD + '[vary]\n"initial.rate_rel_orbital_rad_s[3]" = { uniform = [0, 1] }\n', ["indexes past the end"]),
+        (
+            HEAD + '[vary]\n"deployment.duraton_s" = { uniform = [100, 200] }\n',
+            ["is not a scenario key (did you mean 'deployment.duration_s'?)"],
+        ),
+        (
+            HEAD + '[vary]\n"initial.rate_rel_orbital_rad_s" = { uniform = [0, 1] }\n',
+            ["is an array of 3 values", '"initial.rate_rel_orbital_rad_s[0]"'],
+        ),
+        (
+            HEAD + '[vary]\n"initial.rate_rel_orbital_rad_s[3]" = { uniform = [0, 1] }\n',
+            ["indexes past the end"],
+        ),
         (HEAD + '[vary]\n"deployment" = { uniform = [0, 1] }\n', ["is not a key path", "table.key[i]"]),
-        (HEAD + '[vary]\n"deployment.duration_s" = { values = ["long"] }\n', ["values[0]: 'long' is a string, expected a finite number"]),
-        (HEAD + '[vary]\n"simulation.method" = { uniform = [0, 1] }\n', ["uniform distribution for a string key", 'allowed: { values = ["a", "b", ...] }']),
+        (
+            HEAD + '[vary]\n"deployment.duration_s" = { values = ["long"] }\n',
+            ["values[0]: 'long' is a string, expected a finite number"],
+        ),
+        (
+            HEAD + '[vary]\n"simulation.method" = { uniform = [0, 1] }\n',
+            ["uniform distribution for a string key", 'allowed: { values = ["a", "b", ...] }'],
+        ),
         (HEAD + '[vary]\n"deployment.duration_s" = { values = [] }\n', ["is not a non-empty array"]),
         (HEAD + "[vary]\n", ["vary:", "missing or empty"]),
-        (HEAD + "[vary]\n" + R0 + ' = { uniform = [0, 1] }\n"initial.rate_rel_orbital_rad_s[ 0 ]" = { uniform = [0, 1] }\n', ["is the same key as"]),
-        (HEAD + "[vary]\n" + R0 + " = { uniform = [0, 1] }\n[metrics]\ntimeseries_every_s = -1\n", ["metrics.timeseries_every_s: -1", "allowed: 0 (summaries only)"]),
-        (HEAD + "[vary]\n" + R0 + ' = { uniform = [0, 1] }\n[metrics]\ntimeseries_columns = ["wy"]\n', ["metrics.timeseries_columns[0]: 'wy' is not an output column"]),
-        ('base = "nope.toml"\n[sampling]\nmode = "random"\nn = 3\n[vary]\n' + R0 + " = { uniform = [0, 1] }\n", ['base = "nope.toml":', "scenario file not found"]),
-        ('base = 3\n[sampling]\nmode = "random"\nn = 3\n[vary]\n' + R0 + " = { uniform = [0, 1] }\n", ["base: 3 is a integer", '"paper" or a path']),
+        (
+            HEAD
+            + "[vary]\n"
+            + R0
+            + ' = { uniform = [0, 1] }\n"initial.rate_rel_orbital_rad_s[ 0 ]" = { uniform = [0, 1] }\n',
+            ["is the same key as"],
+        ),
+        (
+            HEAD + "[vary]\n" + R0 + " = { uniform = [0, 1] }\n[metrics]\ntimeseries_every_s = -1\n",
+            ["metrics.timeseries_every_s: -1", "allowed: 0 (summaries only)"],
+        ),
+        (
+            HEAD + "[vary]\n" + R0 + ' = { uniform = [0, 1] }\n[metrics]\ntimeseries_columns = ["wy"]\n',
+            ["metrics.timeseries_columns[0]: 'wy' is not an output column"],
+        ),
+        (
+            'base = "nope.toml"\n[sampling]\nmode = "random"\nn = 3\n[vary]\n'
+            + R0
+            + " = { uniform = [0, 1] }\n",
+            ['base = "nope.toml":', "scenario file not found"],
+        ),
+        (
+            'base = 3\n[sampling]\nmode = "random"\nn = 3\n[vary]\n' + R0 + " = { uniform = [0, 1] }\n",
+            ["base: 3 is a integer", '"paper" or a path'],
+        ),
         ("base = \n", ["invalid TOML"]),
     ],
 )
@@ -267,7 +348,10 @@ def test_local_sweep_ledger_and_resume(tmp_path: Path) -> None:
     con.close()
     assert meta["sweep_file"] == p.read_text()
     assert meta["deploydyn_version"] == dd.__version__
-    assert dd.Scenario.from_dict(__import__("json").loads(meta["base_scenario_json"])).get("simulation.rtol") == 1e-8
+    assert (
+        dd.Scenario.from_dict(__import__("json").loads(meta["base_scenario_json"])).get("simulation.rtol")
+        == 1e-8
+    )
     assert len(meta["sweep_sha256"]) == 64
 
     df = ledger_rows(out)
@@ -293,7 +377,7 @@ def test_local_sweep_ledger_and_resume(tmp_path: Path) -> None:
     r2 = sweep_cli("sweep", str(p), "--out", str(out))
     assert r2.returncode == 0, r2.stderr
     assert "resuming, 20 of 20 runs already done" in r2.stdout
-    assert "this call ran 0" in r2.stdout
+    assert "this call ran 0" in r2.stdout and "nothing to run: all 20 runs are in the ledger" in r2.stdout
     same_results(ledger_rows(out), df)
     assert ledger_rows(out)["engine_wall_s"].equals(df["engine_wall_s"])  # untouched rows
 
@@ -406,9 +490,16 @@ def test_load_sweep_dtypes(small_sweep: Path) -> None:
 
 
 def test_load_sweep_string_parameter(tmp_path: Path) -> None:
-    text = GRID_SWEEP.replace('"initial.rate_rel_orbital_rad_s[0]" = { values = [-0.02, 0.0, 0.02, 0.04] }', '"simulation.method" = { values = ["rk4", "dop853"] }')
+    text = GRID_SWEEP.replace(
+        '"initial.rate_rel_orbital_rad_s[0]" = { values = [-0.02, 0.0, 0.02, 0.04] }',
+        '"simulation.method" = { values = ["rk4", "dop853"] }',
+    )
     text = text.replace("[200.0, 300.0, 400.0]", "[20.0]")
-    p = write_sweep(tmp_path, text, base="[simulation]\nstep_s = 0.01\nt_end_s = 20.0\noutput_step_s = 0.5\n[deployment]\nramp_s = 5.0\n")
+    p = write_sweep(
+        tmp_path,
+        text,
+        base="[simulation]\nstep_s = 0.01\nt_end_s = 20.0\noutput_step_s = 0.5\n[deployment]\nramp_s = 5.0\n",
+    )
     run_sweep(p, tmp_path / "out", quiet=True)
     df = load_sweep(tmp_path / "out")
     assert list(df["simulation.method"]) == ["rk4", "dop853"]
@@ -420,7 +511,9 @@ def test_export_csv_and_parquet_roundtrip(small_sweep: Path, tmp_path: Path) -> 
     r = sweep_cli("sweep-export", str(small_sweep), "--format", "csv", "--output", str(tmp_path / "s.csv"))
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == str(tmp_path / "s.csv")
-    back = pd.read_csv(tmp_path / "s.csv")
+    # pandas >= 3 parses floats round-trip by default (and deprecates the option)
+    opts = {"float_precision": "round_trip"} if int(pd.__version__.split(".")[0]) < 3 else {}
+    back = pd.read_csv(tmp_path / "s.csv", **opts)
     assert list(back.columns) == list(df.columns)
     for c in df.columns:
         if c in ("status", "error"):
@@ -441,32 +534,65 @@ def test_export_csv_and_parquet_roundtrip(small_sweep: Path, tmp_path: Path) -> 
 
 def test_sweep_plot_scatter_and_heatmap(small_sweep: Path, grid_sweep: Path, tmp_path: Path) -> None:
     png = b"\x89PNG\r\n\x1a\n"
-    r = sweep_cli("sweep-plot", str(small_sweep), "--x", "initial.rate_rel_orbital_rad_s[0]", "--y", "final_omega_rad_s")
+    r = sweep_cli(
+        "sweep-plot", str(small_sweep), "--x", "initial.rate_rel_orbital_rad_s[0]", "--y", "final_omega_rad_s"
+    )
     assert r.returncode == 0, r.stderr
     out = Path(r.stdout.strip())
     assert out.parent == small_sweep and out.read_bytes()[:8] == png
     r = sweep_cli(
-        "sweep-plot", str(small_sweep), "--x", "initial.rate_rel_orbital_rad_s[0]", "--y", "turn_y_deg",
-        "--z", "deployment.duration_s", "--output", str(tmp_path / "c.png"),
+        "sweep-plot",
+        str(small_sweep),
+        "--x",
+        "initial.rate_rel_orbital_rad_s[0]",
+        "--y",
+        "turn_y_deg",
+        "--z",
+        "deployment.duration_s",
+        "--output",
+        str(tmp_path / "c.png"),
     )
     assert r.returncode == 0, r.stderr and (tmp_path / "c.png").read_bytes()[:8] == png
+    # a continuous colour (more than 8 values), through the Python API
+    out = plot_sweep(small_sweep, "initial.rate_rel_orbital_rad_s[0]", "final_omega_rad_s", "max_omega_rad_s")
+    assert out.name == "plot_final_omega_rad_s_vs_initial.rate_rel_orbital_rad_s_0_by_max_omega_rad_s.png"
+    assert out.read_bytes()[:8] == png
     # two grid keys: a heatmap of --z
     r = sweep_cli(
-        "sweep-plot", str(grid_sweep), "--x", "initial.rate_rel_orbital_rad_s[0]", "--y", "deployment.duration_s",
-        "--z", "final_omega_rad_s", "--output", str(tmp_path / "h.png"),
+        "sweep-plot",
+        str(grid_sweep),
+        "--x",
+        "initial.rate_rel_orbital_rad_s[0]",
+        "--y",
+        "deployment.duration_s",
+        "--z",
+        "final_omega_rad_s",
+        "--output",
+        str(tmp_path / "h.png"),
     )
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "h.png").read_bytes()[:8] == png
-    r = sweep_cli("sweep-plot", str(grid_sweep), "--x", "initial.rate_rel_orbital_rad_s[0]", "--y", "deployment.duration_s")
+    r = sweep_cli(
+        "sweep-plot",
+        str(grid_sweep),
+        "--x",
+        "initial.rate_rel_orbital_rad_s[0]",
+        "--y",
+        "deployment.duration_s",
+    )
     assert r.returncode == 2 and "--z: is missing" in r.stderr and "heatmap" in r.stderr
-    r = sweep_cli("sweep-plot", str(small_sweep), "--x", "initial.rate_rel_orbital_rad_s[0]", "--y", "final_omega")
+    r = sweep_cli(
+        "sweep-plot", str(small_sweep), "--x", "initial.rate_rel_orbital_rad_s[0]", "--y", "final_omega"
+    )
     assert r.returncode == 2 and "--y: 'final_omega' is not a column of this sweep" in r.stderr
     assert "final_omega_rad_s" in r.stderr
 
 
 def test_deploydyn_cli_has_the_sweep_commands() -> None:
     """The sweep commands are part of the ``deploydyn`` command (cli.py wires add_subcommands)."""
-    r = subprocess.run([sys.executable, "-m", "deploydyn", "sweep", "--help"], capture_output=True, text=True, timeout=60)
+    r = subprocess.run(
+        [sys.executable, "-m", "deploydyn", "sweep", "--help"], capture_output=True, text=True, timeout=60
+    )
     assert r.returncode == 0, r.stderr
     assert "--dask-local" in r.stdout and "--scheduler" in r.stdout and "--restart" in r.stdout
 
@@ -501,8 +627,10 @@ def interrupt_and_resume(tmp_path: Path, extra: list[str], before_sigint=None, a
     p = issue_sweep(tmp_path, n=160, base=BASE_RK4)
     out = tmp_path / "out"
     env = dict(os.environ, MPLBACKEND="Agg")
-    cmd = [sys.executable, "-m", "deploydyn.sweep_cli", "sweep", str(p), "--out", str(out), "--chunk", "4", *extra]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, stdin=subprocess.DEVNULL)
+    cmd = [sys.executable, "-m", "deploydyn", "sweep", str(p), "--out", str(out), "--chunk", "4", *extra]
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, stdin=subprocess.DEVNULL
+    )
     try:
         wait_for_rows(out / "sweep.sqlite", proc)
         token = before_sigint(proc) if before_sigint is not None else None

@@ -6,7 +6,7 @@
 
 The engine is the Rust extension ``deploydyn._core``; this package adds the scenario schema and
 its validation (:class:`Scenario`, :class:`ConfigError`), the API (:func:`simulate`,
-:func:`simulate_batch`, :class:`Result`), result files (:func:`load_results`) and the figures
+:func:`simulate_batch`, :class:`Result`), result files (:func:`load_results`), sweep ledgers (:func:`load_sweep`) and the figures
 (``deploydyn.plots``, which imports matplotlib only when used).
 """
 
@@ -16,6 +16,7 @@ from . import _core
 from .api import COLUMNS, Result, simulate, simulate_batch
 from .config import ConfigError, Scenario
 from .io import ResultsError, load_results
+from .sweeps import load_sweep
 
 __version__: str = _core.version()
 
@@ -27,6 +28,7 @@ __all__ = [
     "Scenario",
     "__version__",
     "load_results",
+    "load_sweep",
     "simulate",
     "simulate_batch",
 ]

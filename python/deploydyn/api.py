@@ -21,36 +21,9 @@ from .config import DEFAULT_MAX_ROWS, ConfigError, Scenario
 
 __all__ = ["COLUMNS", "Result", "simulate", "simulate_batch", "as_scenario"]
 
-#: The output columns, in order (the header of ``timeseries.csv``).
-COLUMNS: tuple[str, ...] = (
-    "t_s",
-    "q0",
-    "q1",
-    "q2",
-    "q3",
-    "roll_deg",
-    "pitch_deg",
-    "yaw_deg",
-    "wx_rad_s",
-    "wy_rad_s",
-    "wz_rad_s",
-    "psi_rad",
-    "s_m",
-    "rk_m",
-    "Jxx_kgm2",
-    "Jyy_kgm2",
-    "Jzz_kgm2",
-    "Jxy_kgm2",
-    "Jxz_kgm2",
-    "Jyz_kgm2",
-    "Krx_kgm2_s",
-    "Kry_kgm2_s",
-    "Krz_kgm2_s",
-    "KNx_kgm2_s",
-    "KNy_kgm2_s",
-    "KNz_kgm2_s",
-    "dKN_kgm2_s",
-)
+#: The output columns, in order (the header of ``timeseries.csv``); defined once, in the core
+#: (``deploydyn_core::sim::COLUMNS``). The tests compare it with the contract of the issue.
+COLUMNS: tuple[str, ...] = tuple(_core.COLUMNS)
 
 
 def as_scenario(scenario: Scenario | Mapping[str, Any] | str | os.PathLike[str]) -> Scenario:

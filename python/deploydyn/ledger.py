@@ -198,7 +198,9 @@ class Ledger:
         path = ledger_path(directory)
         meta = read_meta(directory)
         if meta is None:
-            raise LedgerError(f"{path}: no sweep ledger here; allowed: a directory written by deploydyn sweep")
+            raise LedgerError(
+                f"{path}: no sweep ledger here; allowed: a directory written by deploydyn sweep"
+            )
         params = [p["key"] for p in json.loads(meta.get("parameters", "[]"))]
         return cls(_connect(path), path, params)
 
@@ -227,6 +229,11 @@ class Ledger:
 
     def done_ids(self) -> set[int]:
         return {int(r[0]) for r in self._con.execute("SELECT run_id FROM runs")}
+
+    def status_counts(self) -> dict[str, int]:
+        """Rows per status, e.g. ``{"ok": 998, "failed": 2}``."""
+        rows = self._con.execute("SELECT status, COUNT(*) FROM runs GROUP BY status").fetchall()
+        return {str(k): int(v) for k, v in rows}
 
     def count(self) -> int:
         return int(self._con.execute("SELECT COUNT(*) FROM runs").fetchone()[0])

@@ -45,17 +45,28 @@ def add_subcommands(subparsers: Any) -> None:
         description="Run every scenario of a sweep file and record one row per run in DIR/sweep.sqlite. "
         "Rerunning the same command resumes; a changed sweep file is refused unless --restart.",
     )
-    s.add_argument("sweep_file", metavar="SWEEP.toml", help="sweep file (base, [sampling], [vary], [metrics])")
+    s.add_argument(
+        "sweep_file", metavar="SWEEP.toml", help="sweep file (base, [sampling], [vary], [metrics])"
+    )
     s.add_argument("--out", required=True, metavar="DIR", help="directory of the ledger (sweep.sqlite)")
     where = s.add_mutually_exclusive_group()
     where.add_argument(
-        "--dask-local", type=int, default=None, metavar="N", help="run on a Dask LocalCluster of N worker processes"
+        "--dask-local",
+        type=int,
+        default=None,
+        metavar="N",
+        help="run on a Dask LocalCluster of N worker processes",
     )
     where.add_argument(
-        "--scheduler", default=None, metavar="URL", help="run on an existing Dask cluster, e.g. tcp://host:8786"
+        "--scheduler",
+        default=None,
+        metavar="URL",
+        help="run on an existing Dask cluster, e.g. tcp://host:8786",
     )
     s.add_argument("--restart", action="store_true", help="discard an existing ledger in DIR and start over")
-    s.add_argument("--chunk", type=int, default=None, metavar="N", help="runs per chunk, task and commit (default 100)")
+    s.add_argument(
+        "--chunk", type=int, default=None, metavar="N", help="runs per chunk, task and commit (default 100)"
+    )
     s.add_argument(
         "--threads",
         type=int,
@@ -69,7 +80,9 @@ def add_subcommands(subparsers: Any) -> None:
     e = subparsers.add_parser("sweep-export", help="write a sweep ledger as CSV or Parquet")
     e.add_argument("directory", metavar="DIR")
     e.add_argument("--format", required=True, choices=("csv", "parquet"))
-    e.add_argument("--output", default=None, metavar="PATH", help="output file (default DIR/sweep.csv|.parquet)")
+    e.add_argument(
+        "--output", default=None, metavar="PATH", help="output file (default DIR/sweep.csv|.parquet)"
+    )
     e.set_defaults(sweep_func=_cmd_export)
 
     p = subparsers.add_parser(
@@ -80,15 +93,21 @@ def add_subcommands(subparsers: Any) -> None:
     )
     p.add_argument("directory", metavar="DIR")
     p.add_argument("--x", required=True, metavar="KEY", help="x axis: a varied key (or any column)")
-    p.add_argument("--y", required=True, metavar="METRIC", help="y axis: a metric (or a second grid key for a heatmap)")
-    p.add_argument("--z", default=None, metavar="METRIC", help="heatmap value, or the colour of the scatter points")
+    p.add_argument(
+        "--y", required=True, metavar="METRIC", help="y axis: a metric (or a second grid key for a heatmap)"
+    )
+    p.add_argument(
+        "--z", default=None, metavar="METRIC", help="heatmap value, or the colour of the scatter points"
+    )
     p.add_argument(
         "--agg",
         default="mean",
         choices=("mean", "median", "min", "max"),
         help="heatmap: how runs sharing a cell are combined (default mean)",
     )
-    p.add_argument("--output", default=None, metavar="PATH", help="image file, .png/.svg/.pdf (default in DIR)")
+    p.add_argument(
+        "--output", default=None, metavar="PATH", help="image file, .png/.svg/.pdf (default in DIR)"
+    )
     p.set_defaults(sweep_func=_cmd_plot)
 
 
@@ -132,9 +151,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         name = signal.Signals(signum).name
         ledger = getattr(e, "ledger", None)
         if ledger is not None:
-            tail = (
-                f"; {e.in_ledger} of {e.planned} runs are in {ledger}; rerun the same command to resume"
-            )
+            tail = f"; {e.in_ledger} of {e.planned} runs are in {ledger}; rerun the same command to resume"
         else:
             tail = "; nothing written" if not isinstance(e, KeyboardInterrupt) else ""
         sys.stderr.write(f"deploydyn: sweep interrupted by {name}{tail}\n")

@@ -224,7 +224,9 @@ class Sweep:
         return cls.from_toml_str(text, base_dir=os.path.dirname(os.path.abspath(p)), path=p)
 
     @classmethod
-    def from_toml_str(cls, text: str, *, base_dir: str | os.PathLike[str] = ".", path: str | None = None) -> Sweep:
+    def from_toml_str(
+        cls, text: str, *, base_dir: str | os.PathLike[str] = ".", path: str | None = None
+    ) -> Sweep:
         where = path or "sweep"
         try:
             data = tomllib.loads(text)
@@ -350,7 +352,12 @@ def _parse_base(value: Any, base_dir: str) -> tuple[Scenario, str]:
     if value is None or value == "paper":
         return Scenario.paper(), "paper"
     if not isinstance(value, str) or not value.strip():
-        raise _bad("base", value, f"is a {_type_name(value)}, expected a string", '"paper" or a path to a scenario TOML file')
+        raise _bad(
+            "base",
+            value,
+            f"is a {_type_name(value)}, expected a string",
+            '"paper" or a path to a scenario TOML file',
+        )
     p = value if os.path.isabs(value) else os.path.join(base_dir, value)
     try:
         return Scenario.from_toml(p), value
@@ -363,33 +370,64 @@ def _parse_param(raw_key: Any, spec: Any, base: Scenario, mode: str, known: Sequ
     key = canonical_key(raw_key) if isinstance(raw_key, str) else None
     if key is None:
         raise _bad(
-            where, raw_key, "is not a key path", 'table.key or table.key[i], e.g. "initial.rate_rel_orbital_rad_s[0]"'
+            where,
+            raw_key,
+            "is not a key path",
+            'table.key or table.key[i], e.g. "initial.rate_rel_orbital_rad_s[0]"',
         )
     table, _, rest = key.partition(".")
     name = re.sub(r"\[.*$", "", rest)
     base_d = base.to_dict()
-    if table == "antenna" and base_d.get("antenna") is None and f"{table}.{name}" in _scenario_keys(Scenario.paper()):
-        raise _bad(where, raw_key, "is an antenna key but the base scenario is a rigid body (no [antenna] table)", "keys of the base scenario")
+    if (
+        table == "antenna"
+        and base_d.get("antenna") is None
+        and f"{table}.{name}" in _scenario_keys(Scenario.paper())
+    ):
+        raise _bad(
+            where,
+            raw_key,
+            "is an antenna key but the base scenario is a rigid body (no [antenna] table)",
+            "keys of the base scenario",
+        )
     if f"{table}.{name}" not in known:
-        raise _bad(where, raw_key, f"is not a scenario key{_suggest(f'{table}.{name}', known)}", "a key of the base scenario, e.g. deployment.duration_s")
+        raise _bad(
+            where,
+            raw_key,
+            f"is not a scenario key{_suggest(f'{table}.{name}', known)}",
+            "a key of the base scenario, e.g. deployment.duration_s",
+        )
     try:
         current = base.get(key)
     except (KeyError, IndexError, TypeError):
-        raise _bad(where, raw_key, "indexes past the end of the value", f"an index into {table}.{name}") from None
+        raise _bad(
+            where, raw_key, "indexes past the end of the value", f"an index into {table}.{name}"
+        ) from None
     except ConfigError as e:
         raise SweepError(where, message=f"{where}: {e.message}") from None
     if isinstance(current, list):
         eg = f"{key}[0]"
-        raise _bad(where, raw_key, f"is an array of {len(current)} values: vary one component at a time", f'an index, e.g. "{eg}"')
+        raise _bad(
+            where,
+            raw_key,
+            f"is an array of {len(current)} values: vary one component at a time",
+            f'an index, e.g. "{eg}"',
+        )
     if _is_num(current):
         sql_type = "REAL"
     elif isinstance(current, str):
         sql_type = "TEXT"
     else:
-        raise _bad(where, raw_key, f"is a {_type_name(current)} key, which cannot be varied", "a number or a string key")
+        raise _bad(
+            where,
+            raw_key,
+            f"is a {_type_name(current)} key, which cannot be varied",
+            "a number or a string key",
+        )
     allowed_tables = "{ uniform = [lo, hi] }, { normal = [mean, std] } or { values = [v1, v2, ...] }"
     if mode == "grid":
-        allowed_tables = "{ values = [v1, v2, ...] } (grid mode runs the cartesian product of the values lists)"
+        allowed_tables = (
+            "{ values = [v1, v2, ...] } (grid mode runs the cartesian product of the values lists)"
+        )
     if sql_type == "TEXT":
         allowed_tables = '{ values = ["a", "b", ...] } (a string key)'
     if not isinstance(spec, Mapping):
@@ -397,7 +435,12 @@ def _parse_param(raw_key: Any, spec: Any, base: Scenario, mode: str, known: Sequ
     given = [k for k in spec if k in _DISTS]
     for k in spec:
         if k not in _DISTS:
-            raise _bad(f"{where}.{k}", spec[k], f"is not a distribution{_suggest(str(k), _DISTS)}", "uniform | normal | values")
+            raise _bad(
+                f"{where}.{k}",
+                spec[k],
+                f"is not a distribution{_suggest(str(k), _DISTS)}",
+                "uniform | normal | values",
+            )
     if len(given) != 1:
         raise _bad(where, dict(spec), "must give exactly one distribution", allowed_tables)
     dist = given[0]
@@ -425,11 +468,18 @@ def _parse_param(raw_key: Any, spec: Any, base: Scenario, mode: str, known: Sequ
     for i, v in enumerate(arg):
         if sql_type == "REAL":
             if not _is_num(v) or not math.isfinite(float(v)):
-                raise _bad(f"{dwhere}[{i}]", v, f"is a {_type_name(v)}, expected a finite number", "finite numbers (a numeric key)")
+                raise _bad(
+                    f"{dwhere}[{i}]",
+                    v,
+                    f"is a {_type_name(v)}, expected a finite number",
+                    "finite numbers (a numeric key)",
+                )
             vals.append(float(v))
         else:
             if not isinstance(v, str):
-                raise _bad(f"{dwhere}[{i}]", v, f"is a {_type_name(v)}, expected a string", "strings (a string key)")
+                raise _bad(
+                    f"{dwhere}[{i}]", v, f"is a {_type_name(v)}, expected a string", "strings (a string key)"
+                )
             vals.append(v)
     return Param(key, dist, tuple(vals), sql_type)
 
@@ -439,40 +489,80 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
 
     for k in data:
         if k not in _TOP_KEYS:
-            raise _bad(str(k), data[k], f"is not a sweep-file key{_suggest(str(k), _TOP_KEYS)}", ", ".join(_TOP_KEYS))
+            raise _bad(
+                str(k), data[k], f"is not a sweep-file key{_suggest(str(k), _TOP_KEYS)}", ", ".join(_TOP_KEYS)
+            )
     base, label = _parse_base(data.get("base"), base_dir)
 
     sampling = data.get("sampling")
     if not isinstance(sampling, Mapping):
-        raise _bad("sampling", sampling, "is missing" if sampling is None else f"is a {_type_name(sampling)}, expected a table", '[sampling] with mode = "random" | "grid"')
+        raise _bad(
+            "sampling",
+            sampling,
+            "is missing" if sampling is None else f"is a {_type_name(sampling)}, expected a table",
+            '[sampling] with mode = "random" | "grid"',
+        )
     for k in sampling:
         if k not in _SAMPLING_KEYS:
-            raise _bad(f"sampling.{k}", sampling[k], f"is not a sampling key{_suggest(str(k), _SAMPLING_KEYS)}", ", ".join(_SAMPLING_KEYS))
+            raise _bad(
+                f"sampling.{k}",
+                sampling[k],
+                f"is not a sampling key{_suggest(str(k), _SAMPLING_KEYS)}",
+                ", ".join(_SAMPLING_KEYS),
+            )
     mode = sampling.get("mode")
     if mode not in ("random", "grid"):
-        raise _bad("sampling.mode", mode, "is missing" if mode is None else "is not a sampling mode", '"random" | "grid"')
+        raise _bad(
+            "sampling.mode",
+            mode,
+            "is missing" if mode is None else "is not a sampling mode",
+            '"random" | "grid"',
+        )
     seed = sampling.get("seed", 0)
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         raise _bad("sampling.seed", seed, "is not an integer >= 0", "an integer >= 0")
     n = sampling.get("n")
     if mode == "random":
         if n is None:
-            raise SweepError("sampling.n", message='sampling.n: is missing; allowed: the number of runs, an integer >= 1 (random mode)')
+            raise SweepError(
+                "sampling.n",
+                message="sampling.n: is missing; allowed: the number of runs, an integer >= 1 (random mode)",
+            )
         if not isinstance(n, int) or isinstance(n, bool) or not 1 <= n <= MAX_RUNS:
-            raise _bad("sampling.n", n, "is not an integer in 1..MAX_RUNS".replace("MAX_RUNS", str(MAX_RUNS)), f"an integer from 1 to {MAX_RUNS}")
+            raise _bad(
+                "sampling.n",
+                n,
+                "is not an integer in 1..MAX_RUNS".replace("MAX_RUNS", str(MAX_RUNS)),
+                f"an integer from 1 to {MAX_RUNS}",
+            )
     elif n is not None:
-        raise _bad("sampling.n", n, "is only for random mode", "no n in grid mode: the grid runs the cartesian product of the values lists")
+        raise _bad(
+            "sampling.n",
+            n,
+            "is only for random mode",
+            "no n in grid mode: the grid runs the cartesian product of the values lists",
+        )
 
     vary = data.get("vary")
     if not isinstance(vary, Mapping) or not vary:
-        raise _bad("vary", vary, "is missing or empty" if not vary else f"is a {_type_name(vary)}, expected a table", '[vary] with at least one "table.key" = { ... } entry')
+        raise _bad(
+            "vary",
+            vary,
+            "is missing or empty" if not vary else f"is a {_type_name(vary)}, expected a table",
+            '[vary] with at least one "table.key" = { ... } entry',
+        )
     known = _scenario_keys(base) + [k for k in _scenario_keys(Scenario.paper()) if k.startswith("antenna.")]
     params: list[Param] = []
     seen: dict[str, str] = {}
     for raw_key, spec in vary.items():
         p = _parse_param(raw_key, spec, base, mode, known)
         if p.key in seen:
-            raise _bad(f"vary.{json.dumps(raw_key)}", raw_key, f"is the same key as {json.dumps(seen[p.key])}", "each key once")
+            raise _bad(
+                f"vary.{json.dumps(raw_key)}",
+                raw_key,
+                f"is the same key as {json.dumps(seen[p.key])}",
+                "each key once",
+            )
         seen[p.key] = raw_key
         params.append(p)
     if mode == "grid":
@@ -480,27 +570,54 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
         for p in params:
             count *= len(p.args)
         if count > MAX_RUNS:
-            raise _bad("vary", count, f"grid runs are more than the limit of {MAX_RUNS}", f"a product of the values lists' lengths <= {MAX_RUNS}")
+            raise _bad(
+                "vary",
+                count,
+                f"grid runs are more than the limit of {MAX_RUNS}",
+                f"a product of the values lists' lengths <= {MAX_RUNS}",
+            )
         n_runs = count
     else:
         n_runs = int(n)
 
     metrics = data.get("metrics", {})
     if not isinstance(metrics, Mapping):
-        raise _bad("metrics", metrics, f"is a {_type_name(metrics)}, expected a table", ", ".join(_METRICS_KEYS))
+        raise _bad(
+            "metrics", metrics, f"is a {_type_name(metrics)}, expected a table", ", ".join(_METRICS_KEYS)
+        )
     for k in metrics:
         if k not in _METRICS_KEYS:
-            raise _bad(f"metrics.{k}", metrics[k], f"is not a metrics key{_suggest(str(k), _METRICS_KEYS)}", ", ".join(_METRICS_KEYS))
+            raise _bad(
+                f"metrics.{k}",
+                metrics[k],
+                f"is not a metrics key{_suggest(str(k), _METRICS_KEYS)}",
+                ", ".join(_METRICS_KEYS),
+            )
     every = metrics.get("timeseries_every_s", 0)
     if not _is_num(every) or not math.isfinite(float(every)) or every < 0:
-        raise _bad("metrics.timeseries_every_s", every, "is not a finite number >= 0", "0 (summaries only) or a time step > 0 [s]")
+        raise _bad(
+            "metrics.timeseries_every_s",
+            every,
+            "is not a finite number >= 0",
+            "0 (summaries only) or a time step > 0 [s]",
+        )
     cols_raw = metrics.get("timeseries_columns", list(COLUMNS))
     if not isinstance(cols_raw, list) or not cols_raw:
-        raise _bad("metrics.timeseries_columns", cols_raw, "is not a non-empty array", "output column names, e.g. [\"wy_rad_s\"]")
+        raise _bad(
+            "metrics.timeseries_columns",
+            cols_raw,
+            "is not a non-empty array",
+            'output column names, e.g. ["wy_rad_s"]',
+        )
     cols: list[str] = ["t_s"]
     for i, c in enumerate(cols_raw):
         if c not in COLUMNS:
-            raise _bad(f"metrics.timeseries_columns[{i}]", c, f"is not an output column{_suggest(str(c), COLUMNS)}", ", ".join(COLUMNS))
+            raise _bad(
+                f"metrics.timeseries_columns[{i}]",
+                c,
+                f"is not an output column{_suggest(str(c), COLUMNS)}",
+                ", ".join(COLUMNS),
+            )
         if c not in cols:
             cols.append(c)
     return Sweep(
@@ -528,7 +645,11 @@ def _timeseries_npz(raw: Mapping[str, Any], every_s: float, columns: Sequence[st
 
     names = list(raw.get("columns") or COLUMNS)
     data = raw.get("data")
-    arr = np.zeros((0, len(names))) if data is None else np.asarray(data, dtype=np.float64).reshape(-1, len(names))
+    arr = (
+        np.zeros((0, len(names)))
+        if data is None
+        else np.asarray(data, dtype=np.float64).reshape(-1, len(names))
+    )
     if len(arr):
         t = arr[:, 0]
         k = np.floor(t / every_s + 1e-9)
@@ -596,7 +717,15 @@ def _hms(seconds: float) -> str:
 class Progress:
     """A progress bar with rate and ETA on a terminal, plain periodic lines otherwise."""
 
-    def __init__(self, total: int, done: int, stream: TextIO | None, *, tty: bool | None = None, interval_s: float = 10.0) -> None:
+    def __init__(
+        self,
+        total: int,
+        done: int,
+        stream: TextIO | None,
+        *,
+        tty: bool | None = None,
+        interval_s: float = 10.0,
+    ) -> None:
         self.total = total
         self.start_done = done
         self.done = done
@@ -623,8 +752,13 @@ class Progress:
             width = 24
             fill = int(width * self.done / self.total) if self.total else width
             bar = "#" * fill + "-" * (width - fill)
-            return f"\rsweep [{bar}] {self.done}/{self.total} {pct:5.1f}%  {rate:7.1f} runs/s  ETA {_hms(eta)} "
-        return f"sweep progress: {self.done}/{self.total} runs ({pct:.1f}%), {rate:.1f} runs/s, elapsed {_hms(el)}, ETA {_hms(eta)}\n"
+            return (
+                f"\rsweep [{bar}] {self.done}/{self.total} {pct:5.1f}%  {rate:7.1f} runs/s  ETA {_hms(eta)} "
+            )
+        return (
+            f"sweep progress: {self.done}/{self.total} runs ({pct:.1f}%), {rate:.1f} runs/s, "
+            f"elapsed {_hms(el)}, ETA {_hms(eta)}\n"
+        )
 
     def update(self, added: int) -> None:
         self.done += added
@@ -665,7 +799,9 @@ class _Local:
 
     def __init__(self, threads: int) -> None:
         self.threads = threads
-        self.description = f"local, {'all cores' if threads == 0 else f'{threads} threads'}"
+        self.description = (
+            f"local, {'all cores' if threads == 0 else f'{threads} thread' + ('s' if threads > 1 else '')}"
+        )
 
     def run(
         self,
@@ -715,18 +851,34 @@ class _Local:
         pass
 
 
+#: Settings of the LocalCluster of ``--dask-local`` (its workers inherit them): chunks are equal
+#: and CPU-bound, so the statistical profiler, work stealing and fast system monitoring only take
+#: CPU from the runs (about 7 % of a 2-core machine with the defaults, under 1 % with these).
+_LOCAL_CLUSTER_CONFIG: dict[str, Any] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.scheduler.work-stealing": False,
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.admin.tick.interval": "500ms",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+
+
 class _Dask:
     """Chunks as Dask tasks on a LocalCluster or an existing scheduler, gathered with
     ``as_completed``; a chunk on a lost worker is recomputed by Dask."""
 
-    def __init__(self, *, n_local: int | None, scheduler: str | None, client: Any, threads: int, retries: int) -> None:
-        self.threads = threads if threads > 0 else 1
+    def __init__(
+        self, *, n_local: int | None, scheduler: str | None, client: Any, threads: int, retries: int
+    ) -> None:
+        self.threads = threads  # core threads per task (0: all cores of the worker's machine)
         self.retries = retries
         self._cluster = None
         self._own_client = client is None
         self.client = client
         if client is not None:
-            self.description = f"Dask client {getattr(client, 'scheduler', None) and client.scheduler.address}"
+            self.description = (
+                f"Dask client {getattr(client, 'scheduler', None) and client.scheduler.address}"
+            )
         elif n_local is not None:
             self.description = f"Dask LocalCluster, {n_local} worker processes"
         else:
@@ -765,18 +917,21 @@ class _Dask:
         try:
             import distributed
         except ImportError:
-            raise SweepRuntimeError("Dask is not installed: pip install \"dask[distributed]\"") from None
+            raise SweepRuntimeError('Dask is not installed: pip install "dask[distributed]"') from None
         import logging
 
         if self._n_local is not None:
-            self._cluster = distributed.LocalCluster(
-                n_workers=self._n_local,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                dashboard_address=None,
-                silence_logs=logging.ERROR,
-            )
+            import dask
+
+            with dask.config.set(_LOCAL_CLUSTER_CONFIG):
+                self._cluster = distributed.LocalCluster(
+                    n_workers=self._n_local,
+                    threads_per_worker=1,
+                    processes=True,
+                    host="127.0.0.1",
+                    dashboard_address=":0",
+                    silence_logs=logging.ERROR,
+                )
             self.client = distributed.Client(self._cluster)
             # The worker processes share our terminal's process group: let Ctrl-C reach only
             # this process, which shuts the cluster down cleanly.
@@ -799,7 +954,9 @@ class _Dask:
         try:
             info = self.client.run(_worker_info)
         except Exception as e:  # noqa: BLE001 - a worker without deploydyn, or none at all
-            raise SweepRuntimeError(f"the Dask workers cannot run deploydyn ({type(e).__name__}: {e})") from None
+            raise SweepRuntimeError(
+                f"the Dask workers cannot run deploydyn ({type(e).__name__}: {e})"
+            ) from None
         if not info:
             raise SweepRuntimeError(f"{self.description}: no Dask workers")
         versions = {v for v, _ in info.values()}
@@ -1031,10 +1188,15 @@ def run_sweep(
 
     sw = sweep if isinstance(sweep, Sweep) else Sweep.from_file(sweep)
     chunk = _positive_int("--chunk", chunk, 1)
-    threads = 0 if threads is None else _positive_int("--threads", threads, 0)
+    if threads is not None:
+        threads = _positive_int("--threads", threads, 0)
     retries = _positive_int("retries", retries, 0)
     if sum(x is not None for x in (dask_local, scheduler, client)) > 1:
-        raise SweepError("--dask-local", message="--dask-local, --scheduler: give at most one; allowed: local (default), --dask-local N or --scheduler URL")
+        raise SweepError(
+            "--dask-local",
+            message="--dask-local, --scheduler: give at most one; "
+            "allowed: local (default), --dask-local N or --scheduler URL",
+        )
     if dask_local is not None:
         dask_local = _positive_int("--dask-local", dask_local, 1)
     if scheduler is not None and not re.match(r"^([a-z][a-z0-9+]*://)?[^\s/]+(:\d+)?/?$", str(scheduler)):
@@ -1046,14 +1208,24 @@ def run_sweep(
     todo = [rid for rid in range(sw.n_runs) if rid not in done]
     executor: _Local | _Dask
     if dask_local is None and scheduler is None and client is None:
-        executor = _Local(threads)
+        executor = _Local(0 if threads is None else threads)  # 0: all cores
     else:
-        executor = _Dask(n_local=dask_local, scheduler=scheduler, client=client, threads=threads, retries=retries)
+        executor = _Dask(
+            n_local=dask_local,
+            scheduler=scheduler,
+            client=client,
+            threads=1 if threads is None else threads,
+            retries=retries,
+        )
 
     # The run plan, first.
     name = sw.path or "<sweep>"
-    say(f"sweep {name}: {sw.mode} sampling, {sw.n_runs} runs" + (f", seed {sw.seed}" if sw.mode == "random" else "")
-        + f", base {json.dumps(sw.base_label)} ({sw.base.get('simulation.method')}, t_end {sw.base.get('simulation.t_end_s'):g} s)")
+    say(
+        f"sweep {name}: {sw.mode} sampling, {sw.n_runs} runs"
+        + (f", seed {sw.seed}" if sw.mode == "random" else "")
+        + f", base {json.dumps(sw.base_label)} ({sw.base.get('simulation.method')}, "
+        f"t_end {sw.base.get('simulation.t_end_s'):g} s)"
+    )
     for line in sw.describe():
         say(line)
     lp = ledger_path(out)
@@ -1065,7 +1237,10 @@ def run_sweep(
         state = f"resuming, {len(done)} of {sw.n_runs} runs already done"
     say(f"  ledger {lp}: {state}")
     n_chunks = -(-len(todo) // chunk)
-    say(f"  {len(todo)} runs to run in {n_chunks} chunks of up to {chunk}: {executor.description}")
+    if todo:
+        say(f"  {len(todo)} runs to run in {n_chunks} chunks of up to {chunk}: {executor.description}")
+    else:
+        say(f"  nothing to run: all {sw.n_runs} runs are in the ledger")
 
     if isinstance(executor, _Dask) and todo:
         executor.start_in_background()  # the cluster starts while the scenarios are validated
@@ -1075,11 +1250,16 @@ def run_sweep(
         executor.close()
         raise
 
-    if restart:
-        _remove_ledger(out)
-    ledger = Ledger.open(out) if (meta is not None and not restart) else Ledger.create(
-        out, {p.key: p.sql_type for p in sw.params}, _meta_for(sw)
-    )
+    try:
+        if restart:
+            _remove_ledger(out)
+        if meta is not None and not restart:
+            ledger = Ledger.open(out)
+        else:
+            ledger = Ledger.create(out, {p.key: p.sql_type for p in sw.params}, _meta_for(sw))
+    except BaseException:
+        executor.close()
+        raise
     ts_dir = out / TIMESERIES_DIR
     if sw.timeseries_every_s > 0:
         ts_dir.mkdir(exist_ok=True)
@@ -1115,8 +1295,8 @@ def run_sweep(
         raise SweepInterrupted(getattr(stop, "signum", None), lp, ledger.count(), sw.n_runs) from e
     finally:
         try:
-            counts = dict(ledger._con.execute("SELECT status, COUNT(*) FROM runs GROUP BY status").fetchall())
-        except Exception:  # noqa: BLE001
+            counts = ledger.status_counts()
+        except Exception:  # noqa: BLE001 - reporting only
             counts = {}
         ledger.close()
         executor.close()
@@ -1143,7 +1323,9 @@ def engine_busy() -> bool:
 # --------------------------------------------------------------------------------------------
 # Reading the ledger back
 # --------------------------------------------------------------------------------------------
-def _read_ledger(directory: str | os.PathLike[str]) -> tuple[dict[str, str], list[str], list[tuple[Any, ...]], dict[str, str]]:
+def _read_ledger(
+    directory: str | os.PathLike[str],
+) -> tuple[dict[str, str], list[str], list[tuple[Any, ...]], dict[str, str]]:
     import sqlite3
 
     d = Path(directory)
@@ -1153,7 +1335,8 @@ def _read_ledger(directory: str | os.PathLike[str]) -> tuple[dict[str, str], lis
         raise SweepError(str(d), message=str(e)) from None
     if meta is None:
         raise SweepError(
-            str(d), message=f"{d}: no sweep ledger ({LEDGER_NAME}) here; allowed: a directory written by deploydyn sweep"
+            str(d),
+            message=f"{d}: no sweep ledger ({LEDGER_NAME}) here; allowed: a directory written by deploydyn sweep",
         )
     con = sqlite3.connect(f"file:{ledger_path(d)}?mode=ro", uri=True, timeout=30.0)
     try:
@@ -1203,12 +1386,17 @@ def load_timeseries(directory: str | os.PathLike[str], run_id: int) -> dict[str,
     """The decimated time series of one run (``DIR/timeseries/run_<id>.npz``): column -> array."""
     p = Path(directory) / TIMESERIES_DIR / f"run_{int(run_id)}.npz"
     if not p.is_file():
-        raise SweepError(str(p), message=f"{p}: no time series for run {run_id} (metrics.timeseries_every_s = 0, or the run is not done)")
+        raise SweepError(
+            str(p),
+            message=f"{p}: no time series for run {run_id} (metrics.timeseries_every_s = 0, or the run is not done)",
+        )
     with np.load(p, allow_pickle=False) as z:
         return {k: z[k] for k in z.files}
 
 
-def export_sweep(directory: str | os.PathLike[str], fmt: str, output: str | os.PathLike[str] | None = None) -> Path:
+def export_sweep(
+    directory: str | os.PathLike[str], fmt: str, output: str | os.PathLike[str] | None = None
+) -> Path:
     """Write the ledger as ``csv`` or ``parquet`` (default ``DIR/sweep.csv|.parquet``)."""
     if fmt not in ("csv", "parquet"):
         raise _bad("--format", fmt, "is not an export format", "csv | parquet")
@@ -1286,7 +1474,12 @@ def plot_sweep(
             return None
         c = canonical_key(name) if canonical_key(name) in df.columns else name
         if c not in allowed_cols:
-            raise _bad(opt, name, f"is not a column of this sweep{_suggest(name, allowed_cols)}", ", ".join(allowed_cols))
+            raise _bad(
+                opt,
+                name,
+                f"is not a column of this sweep{_suggest(name, allowed_cols)}",
+                ", ".join(allowed_cols),
+            )
         return c
 
     cx, cy, cz = col("--x", x), col("--y", y), col("--z", z)
@@ -1318,25 +1511,42 @@ def plot_sweep(
         table = df.pivot_table(index=cy, columns=cx, values=cz, aggfunc=agg, dropna=False)
         vals = table.to_numpy(dtype=float)
         im = ax.imshow(vals, origin="lower", aspect="auto", cmap="viridis", interpolation="nearest")
-        ax.set_xticks(range(table.shape[1]), [_fmt(v) for v in table.columns], rotation=45 if table.shape[1] > 8 else 0)
+        ax.set_xticks(
+            range(table.shape[1]), [_fmt(v) for v in table.columns], rotation=45 if table.shape[1] > 8 else 0
+        )
         ax.set_yticks(range(table.shape[0]), [_fmt(v) for v in table.index])
         if vals.size <= 150:
             finite = vals[np.isfinite(vals)]
             mid = float(np.mean([finite.min(), finite.max()])) if finite.size else 0.0
             for (i, j), v in np.ndenumerate(vals):
                 if np.isfinite(v):
-                    ax.text(j, i, f"{v:.3g}", ha="center", va="center", fontsize=7, color="white" if v < mid else "black")
+                    ax.text(
+                        j,
+                        i,
+                        f"{v:.3g}",
+                        ha="center",
+                        va="center",
+                        fontsize=7,
+                        color="white" if v < mid else "black",
+                    )
         cb = fig.colorbar(im, ax=ax)
         cb.set_label(cz + (f" ({agg})" if len(df) > vals.size else ""))
         ax.set_title(f"{cz} over the grid — {n} runs", fontsize=10)
         default = f"heatmap_{_safe(cz)}_{_safe(cx)}_{_safe(cy)}.png"
     else:
         if not numeric(cy):
-            raise _bad("--y", y, "is not a numeric column", ", ".join([*(p for p in params if numeric(p)), *METRICS]))
+            raise _bad(
+                "--y", y, "is not a numeric column", ", ".join([*(p for p in params if numeric(p)), *METRICS])
+            )
         groups = sorted(set(df[cz].dropna())) if cz is not None else []
         discrete = cz is not None and (not numeric(cz) or len(groups) <= 8)
         if cz is not None and not numeric(cz) and len(groups) > 12:
-            raise _bad("--z", z, f"is a text column with {len(groups)} values", "a numeric column, or a key with at most 12 values")
+            raise _bad(
+                "--z",
+                z,
+                f"is a text column with {len(groups)} values",
+                "a numeric column, or a key with at most 12 values",
+            )
         xs = df[cx]
         if numeric(cx):
             xv = xs.to_numpy(dtype=float, na_value=np.nan)
@@ -1354,7 +1564,9 @@ def plot_sweep(
             colors = _group_colors(len(groups))
             for g, color in zip(groups, colors, strict=True):
                 m = shown & np.array([v == g for v in zs])
-                ax.scatter(xv[m], yv[m], s=ms, color=color, linewidths=0, label=f"{cz} = {_fmt(g)} ({int(m.sum())})")
+                ax.scatter(
+                    xv[m], yv[m], s=ms, color=color, linewidths=0, label=f"{cz} = {_fmt(g)} ({int(m.sum())})"
+                )
             ax.legend(loc="best", fontsize=8)
         elif cz is not None:
             zv = df[cz].to_numpy(dtype=float, na_value=np.nan)
@@ -1366,7 +1578,15 @@ def plot_sweep(
             for st, (color, marker) in _STATUS_STYLE.items():
                 m = shown & (status == st)
                 if m.any():
-                    ax.scatter(xv[m], yv[m], s=ms, c=color, marker=marker, label=f"{st} ({int(m.sum())})", linewidths=0 if marker != "x" else 1.0)
+                    ax.scatter(
+                        xv[m],
+                        yv[m],
+                        s=ms,
+                        c=color,
+                        marker=marker,
+                        label=f"{st} ({int(m.sum())})",
+                        linewidths=0 if marker != "x" else 1.0,
+                    )
             ax.legend(loc="best", fontsize=8)
         missing = int(n - shown.sum())
         note = f", {missing} without a value not shown" if missing else ""
@@ -1378,7 +1598,9 @@ def plot_sweep(
     target = Path(output) if output is not None else Path(directory) / default
     fmt = target.suffix.lower().lstrip(".") or "png"
     if fmt not in ("png", "svg", "pdf"):
-        raise _bad("--output", str(target), "has an unknown image type", "a path ending in .png, .svg or .pdf")
+        raise _bad(
+            "--output", str(target), "has an unknown image type", "a path ending in .png, .svg or .pdf"
+        )
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}")
     try:
