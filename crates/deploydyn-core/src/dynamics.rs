@@ -44,6 +44,8 @@ struct PropsCache {
     p: [SystemProps; 2],
     oldest: usize,
     evals: u64,
+    /// Fixed geometry: slot 0, once filled, serves every time.
+    fixed: bool,
 }
 
 /// The attitude equations of motion of a carrier with carried bodies `P`.
@@ -64,13 +66,14 @@ pub struct AttitudeDynamics<P: MassPropsProvider> {
 impl<P: MassPropsProvider> AttitudeDynamics<P> {
     /// Assemble the equations of motion.
     pub fn new(carrier: Carrier, bodies: P, orbit: CircularOrbit, norm_gain_per_s: f64) -> Self {
+        let fixed = bodies.is_static();
         AttitudeDynamics {
             carrier,
             bodies,
             orbit,
             norm_gain_per_s,
             torque: None,
-            cache: PropsCache { t: [f64::NAN; 2], p: [SystemProps::zero(); 2], oldest: 0, evals: 0 },
+            cache: PropsCache { t: [f64::NAN; 2], p: [SystemProps::zero(); 2], oldest: 0, evals: 0, fixed },
         }
     }
 
@@ -88,13 +91,13 @@ impl<P: MassPropsProvider> AttitudeDynamics<P> {
     #[inline]
     fn cached_slot(&mut self, t_s: f64) -> Result<usize, CoreError> {
         let c = &mut self.cache;
-        if c.t[0] == t_s {
+        if c.t[0] == t_s || (c.fixed && c.evals > 0) {
             return Ok(0);
         }
         if c.t[1] == t_s {
             return Ok(1);
         }
-        let slot = c.oldest;
+        let slot = if c.fixed { 0 } else { c.oldest };
         c.t[slot] = f64::NAN;
         let body = self.bodies.mass_props(t_s);
         c.p[slot].aggregate_into(&self.carrier, &body, t_s)?;

@@ -105,3 +105,29 @@ fn regress_overflowing_state_fails_as_non_finite() {
         assert!(msg.contains("non-finite") || msg.contains("collapsed"), "{method}: {msg}");
     }
 }
+
+/// The hub-only fast path (fixed geometry: mass properties evaluated once) gives the same
+/// trajectory bits as evaluating them at every stage.
+#[test]
+fn regress_fixed_geometry_fast_path_matches_full_evaluation() {
+    use deploydyn_core::mass::{MassProps, MassPropsProvider, NoBodies};
+    #[derive(Clone)]
+    struct NotStatic;
+    impl MassPropsProvider for NotStatic {
+        fn name(&self) -> &str {
+            "zero, re-evaluated"
+        }
+        fn mass_props(&self, _t: f64) -> MassProps {
+            MassProps::zero()
+        }
+    }
+    let mut s = ScenarioSpec::paper();
+    s.antenna = None;
+    s.simulation.t_end_s = 20.0;
+    s.initial.rate_rel_orbital_rad_s = [0.01, -0.01, 0.02];
+    let a = deploydyn_core::sim::run_with(&s, NoBodies, true).unwrap();
+    let b = deploydyn_core::sim::run_with(&s, NotStatic, true).unwrap();
+    assert_eq!(a.summary.props_evals, 1);
+    assert_eq!(b.summary.props_evals, 40_001);
+    assert!(a.data.iter().zip(&b.data).all(|(x, y)| x.to_bits() == y.to_bits()));
+}

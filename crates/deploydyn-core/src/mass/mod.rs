@@ -90,6 +90,11 @@ pub trait MassPropsProvider: Send + Sync {
     fn deployment_state(&self, _t_s: f64) -> DeploymentState {
         DeploymentState::default()
     }
+    /// True when the properties do not depend on time (fixed geometry): the dynamics then
+    /// evaluate them once (the hub-only fast path).
+    fn is_static(&self) -> bool {
+        false
+    }
 }
 
 /// No carried bodies: the spacecraft is a rigid body of fixed geometry.
@@ -102,6 +107,9 @@ impl MassPropsProvider for NoBodies {
     }
     fn mass_props(&self, _t_s: f64) -> MassProps {
         MassProps::zero()
+    }
+    fn is_static(&self) -> bool {
+        true
     }
 }
 
@@ -119,6 +127,9 @@ impl<P: MassPropsProvider> MassPropsProvider for Vec<P> {
     }
     fn deployment_state(&self, t_s: f64) -> DeploymentState {
         self.first().map(|b| b.deployment_state(t_s)).unwrap_or_default()
+    }
+    fn is_static(&self) -> bool {
+        self.iter().all(|b| b.is_static())
     }
 }
 
