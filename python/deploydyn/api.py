@@ -9,6 +9,7 @@ Arrays are time-major: ``res.data`` has shape (n_rows, n_columns), one row per o
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from collections.abc import Iterable, Mapping
@@ -41,6 +42,16 @@ def as_scenario(scenario: Scenario | Mapping[str, Any] | str | os.PathLike[str])
 
 def _clean(v: Any) -> Any:
     """JSON-safe copy: numpy scalars and arrays to Python, non-finite floats to None."""
+    t = type(v)
+    # exact-type fast paths first (the core returns plain Python objects; ABC checks are slow)
+    if t is float:
+        return v if math.isfinite(v) else None
+    if t is dict:
+        return {str(k): _clean(x) for k, x in v.items()}
+    if t is list or t is tuple:
+        return [_clean(x) for x in v]
+    if v is None or t is int or t is str or t is bool:
+        return v
     if isinstance(v, Mapping):
         return {str(k): _clean(x) for k, x in v.items()}
     if isinstance(v, (list, tuple)):
@@ -48,14 +59,20 @@ def _clean(v: Any) -> Any:
     if isinstance(v, np.ndarray):
         return _clean(v.tolist())
     if isinstance(v, np.generic):
-        v = v.item()
+        return _clean(v.item())
     if isinstance(v, float) and not math.isfinite(v):
         return None
     return v
 
 
-def _summary(core_summary: Mapping[str, Any], scenario: Scenario | None, n_rows: int | None) -> dict:
-    """summary.json: version and status first, then the core's fields, then the scenario."""
+def _summary(
+    core_summary: Mapping[str, Any],
+    scenario: Scenario | None,
+    n_rows: int | None,
+    scenario_json: str | None = None,
+) -> dict:
+    """summary.json: version and status first, then the core's fields, then the scenario
+    (decoded from ``scenario_json`` when the caller already has it)."""
     from . import __version__
 
     core = _clean(dict(core_summary))
@@ -68,7 +85,10 @@ def _summary(core_summary: Mapping[str, Any], scenario: Scenario | None, n_rows:
     if n_rows is not None:
         out["n_rows"] = int(n_rows)
         out["columns"] = list(COLUMNS)
-    out["scenario"] = scenario.to_dict() if scenario is not None else None
+    if scenario_json is not None:
+        out["scenario"] = json.loads(scenario_json)
+    else:
+        out["scenario"] = scenario.to_dict() if scenario is not None else None
     return out
 
 
@@ -247,7 +267,7 @@ def simulate_batch(
                 entry = _result(raw, sc)
             else:
                 summ = raw.get("summary") or {}
-                entry = _summary(summ, sc, None)
+                entry = _summary(summ, sc, None, specs[j])
         if isinstance(entry, dict):
             entry["index"] = i
         else:
