@@ -535,6 +535,7 @@ def bench_batch(sz: Sizes, notes: list[str]) -> dict[str, Any]:
 
     m = stable("P4", measure, lambda r: [r["walls"][1], r["walls"][2]], lambda r: r["speedup"])
     walls, cores, core_walls, last = m["walls"], m["cores"], m["core_walls"], m["last"]
+    ceiling = host_scaling_ceiling(jsons, 3 if not sz.smoke else 1)
     n_ok = sum(1 for s in last if s.get("status") == "ok")
     n_failed = sum(1 for s in last if s.get("status") == "failed")
     eng = [float(s.get("engine_wall_s") or 0.0) for s in last]
@@ -563,9 +564,49 @@ def bench_batch(sz: Sizes, notes: list[str]) -> dict[str, Any]:
         "engine_median_ms": median(eng) * 1e3,
         "rhs_median": median(nfev),
         "rhs_max": max(nfev),
+        "ceiling": ceiling,
     }
     out["speedup"] = out["wall_1_s"] / out["wall_2_s"]
     return out
+
+
+_HALF_SCRIPT = """
+import json, sys, time
+from deploydyn import _core
+jsons = json.load(open(sys.argv[1]))
+start_at = float(sys.argv[2])
+while time.time() < start_at:
+    time.sleep(0.001)
+t = time.perf_counter()
+_core.simulate_batch(jsons, 1, False)
+print(time.perf_counter() - t)
+"""
+
+
+def host_scaling_ceiling(jsons: list[str], reps: int) -> dict[str, Any]:
+    """What two cores of this host give at best, independent of our threading: each half of the
+    batch in its own process on one thread, the two processes at once, against both halves one
+    after the other in one process. Speedup = sequential / slower of the two concurrent halves."""
+    import tempfile
+
+    half = len(jsons) // 2
+    speedups = []
+    with tempfile.TemporaryDirectory() as d:
+        files = []
+        for k, part in enumerate((jsons[:half], jsons[half:])):
+            f = Path(d) / f"half{k}.json"
+            f.write_text(json.dumps(part))
+            files.append(f)
+        both = Path(d) / "both.json"
+        both.write_text(json.dumps(jsons))
+        for _ in range(reps):
+            seq = float(run_cmd([sys.executable, "-c", _HALF_SCRIPT, str(both), "0"], 300).stdout.split()[-1])
+            start_at = time.time() + 1.5  # both processes imported and waiting by then
+            procs = [subprocess.Popen([sys.executable, "-c", _HALF_SCRIPT, str(f), repr(start_at)],
+                                      stdout=subprocess.PIPE, text=True) for f in files]
+            conc = max(float(p.communicate(timeout=300)[0].split()[-1]) for p in procs)
+            speedups.append(seq / conc)
+    return {"speedups": speedups, "median": median(speedups)}
 
 
 # ---- P5, P6, P7 -----------------------------------------------------------------------------
@@ -840,7 +881,10 @@ def targets(res: dict[str, Any], smoke: bool) -> list[dict[str, Any]]:
                         + ", ".join(f"{x:.2f}" for x in p4["walls_s"][2])
                         + f" s. The process used {p4['cores_used_2']:.2f} cores on average during the 2-thread call"
                         f" (CPU time / wall time); max 1-minute load average during the invocation "
-                        f"{res.get('load_max', float('nan')):.2f}.")))
+                        f"{res.get('load_max', float('nan')):.2f}."
+                        + (f" The host's own two-core ceiling for this work (two independent single-thread processes, "
+                           f"see P4 below) was {p4['ceiling']['median']:.2f}× in this invocation."
+                           if p4.get("ceiling") else ""))))
     p5 = res["p5"]
     t.append(dict(id="P5", case="dd.simulate(dd.Scenario.paper()) end to end", target="≤ engine time + 30 ms",
                   measured=f"engine + {fmt_ms(p5['overhead_s'])} (wall {fmt_ms(p5['wall_s'])}, engine {fmt_ms(p5['engine_s'])})",
@@ -1017,6 +1061,14 @@ def write_results(res: dict[str, Any], out_dir: Path, intro: str) -> str:
              f"thread, {p4['cores_used_2']:.2f} with 2 threads; fastest calls {p4['wall_1_min_s']:.3f} s and "
              f"{p4['wall_2_min_s']:.3f} s ({p4['wall_1_min_s'] / p4['wall_2_min_s']:.2f}×).")
     L.append("")
+    ce = p4.get("ceiling")
+    if ce:
+        L.append(f"Host scaling ceiling (the same batch split into two halves, each in its own process on one thread, "
+                 f"run at the same time, against both halves one after the other): {ce['median']:.2f}× "
+                 f"(runs {', '.join(f'{x:.2f}' for x in ce['speedups'])}). No threading of ours is involved, so this is what "
+                 "the two vCPUs of this host delivered for this work during the invocation (it varies from run to run "
+                 "with the host's load); a threaded batch cannot scale better than independent processes.")
+        L.append("")
     L.append(f"Outcomes: {p4['n_ok']} ok, {p4['n_failed']} failed, {p4['n_other']} other (inaccurate); engine time per "
              f"run median {p4['engine_median_ms']:.2f} ms (sum {p4['engine_sum_s']:.2f} s); RHS evaluations median "
              f"{p4['rhs_median']:.0f}, max {p4['rhs_max']}.")
