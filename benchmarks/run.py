@@ -609,6 +609,22 @@ def host_scaling_ceiling(jsons: list[str], reps: int) -> dict[str, Any]:
     return {"speedups": speedups, "median": median(speedups)}
 
 
+# ---- sweeps (issue 6) -----------------------------------------------------------------------
+def bench_sweep(sz: Sizes) -> dict[str, Any]:
+    """The 10 000-run random sweep of the paper scenario through the CLI, locally and through
+    `--dask-local 2` (benchmarks/sweep_bench.py, median of 3; smoke: 200 runs, once)."""
+    import tempfile
+
+    n, rep = (200, 1) if sz.smoke else (10_000, 3)
+    with tempfile.TemporaryDirectory() as d:
+        out = Path(d) / "sweep.json"
+        proc = run_cmd([sys.executable, str(HERE / "sweep_bench.py"), "--n", str(n), "--repeat", str(rep),
+                        "--json", str(out)], 1800)
+        if proc.returncode != 0 or not out.exists():
+            return {"error": (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["failed"]}
+        return json.loads(out.read_text())
+
+
 # ---- P5, P6, P7 -----------------------------------------------------------------------------
 def bench_p5(sz: Sizes) -> dict[str, Any]:
     over, walls, engs = [], [], []
@@ -1074,6 +1090,29 @@ def write_results(res: dict[str, Any], out_dir: Path, intro: str) -> str:
              f"{p4['rhs_median']:.0f}, max {p4['rhs_max']}.")
     L.append("")
 
+    # sweeps
+    sw = res.get("sweep") or {}
+    L.append("## Sweeps (issue 6)")
+    L.append("")
+    if "error" in sw:
+        L.append(f"`benchmarks/sweep_bench.py` failed: {sw['error']}")
+    elif sw:
+        ok_local = sw["local_wall_s"] <= 120.0
+        ok_dask = sw["dask_overhead_pct"] <= 20.0
+        L.append(f"A {sw['n_runs']}-run random sweep of the paper scenario (initial relative rates uniform in ±0.05 "
+                 f"rad/s per axis, DOP853 rtol 1e-10, summaries only) through the command line, from process start to "
+                 f"exit, median of {sw['repeat']} (`benchmarks/sweep_bench.py`):")
+        L.append("")
+        L.append("| case | wall | target | met |")
+        L.append("|---|---|---|---|")
+        L.append(f"| `deploydyn sweep` local (all cores) | {sw['local_wall_s']:.2f} s | ≤ 120 s | {'yes' if ok_local else '**no**'} |")
+        L.append(f"| `deploydyn sweep --dask-local {sw['workers']}` | {sw['dask_local_wall_s']:.2f} s | | |")
+        L.append(f"| Dask overhead over local | {sw['dask_overhead_pct']:+.1f} % | ≤ 20 % | {'yes' if ok_dask else '**no**'} |")
+        L.append("")
+        L.append(f"{sw['runs_ok']} of {sw['n_runs']} runs ok; engine time summed over the runs {sw['engine_cpu_s_sum']:.1f} s; "
+                 f"the local and the Dask ledgers are identical except for the engine wall time: {sw['ledgers_identical']}.")
+    L.append("")
+
     # P5-P7
     L.append("## P5–P7 — overhead, import, memory")
     L.append("")
@@ -1210,6 +1249,7 @@ def main(argv: list[str] | None = None) -> int:
     res["p1"] = step("P1 rigid hub vs Basilisk", lambda: bench_p1(sz, notes, ticker.result("p1")))
     res["machine"]["bsk"] = res["p1"].get("basilisk", {}).get("version") or (
         "skipped: " + res["p1"].get("basilisk", {}).get("skipped", "?"))
+    res["sweep"] = step("sweep (issue 6)", lambda: bench_sweep(sz))
     res["criterion"] = step("criterion", bench_criterion) if sz.criterion else {"skipped": "smoke mode"}
     res["profile"] = step("perf profile", lambda: bench_profile(sz.runs)) if sz.profile else {"skipped": "smoke mode"}
     while ticker.n() < (sz.runs if sz.smoke else 9):
