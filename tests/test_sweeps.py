@@ -17,6 +17,7 @@ import deploydyn as dd
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import run_cli
 from deploydyn.ledger import METRICS
 from deploydyn.sweeps import (
     Sweep,
@@ -71,15 +72,7 @@ def issue_sweep(tmp: Path, n: int = 20, every: float = 0, base: str = BASE_FAST)
 
 
 def sweep_cli(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
-    env = dict(os.environ, MPLBACKEND="Agg")
-    return subprocess.run(
-        [sys.executable, "-m", "deploydyn", *args],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        env=env,
-        stdin=subprocess.DEVNULL,
-    )
+    return run_cli(*args, timeout=timeout)
 
 
 def ledger_rows(directory: Path) -> pd.DataFrame:

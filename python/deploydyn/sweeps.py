@@ -116,6 +116,9 @@ class SweepInterrupted(Exception):
         self.planned = planned
 
 
+from .config import _suggest  # noqa: E402 - one "did you mean" for scenarios and sweeps
+
+
 def _bad(key: str, value: Any, problem: str, allowed: str = "") -> SweepError:
     return SweepError(key, value, problem, allowed)
 
@@ -138,13 +141,6 @@ def _type_name(v: Any) -> str:
 
 def _is_num(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
-def _suggest(name: str, candidates: Iterable[str]) -> str:
-    import difflib
-
-    close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
-    return f" (did you mean '{close[0]}'?)" if close else ""
 
 
 def _fmt(x: Any) -> str:
