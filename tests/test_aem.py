@@ -14,6 +14,94 @@ import numpy as np
 import pytest
 from deploydyn import aem
 
+
+# --------------------------------------------------------------------------------------------
+# Independent numpy references (written from MODEL-NOTES; the package uses the core's versions)
+# --------------------------------------------------------------------------------------------
+def quat_mul(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Hamilton product ``p ∘ q`` of (..., 4) arrays, scalar first."""
+    p = np.asarray(p, dtype=np.float64)
+    q = np.asarray(q, dtype=np.float64)
+    p0, p1, p2, p3 = np.moveaxis(p, -1, 0)
+    q0, q1, q2, q3 = np.moveaxis(q, -1, 0)
+    return np.stack(
+        [
+            p0 * q0 - p1 * q1 - p2 * q2 - p3 * q3,
+            p0 * q1 + p1 * q0 + p2 * q3 - p3 * q2,
+            p0 * q2 - p1 * q3 + p2 * q0 + p3 * q1,
+            p0 * q3 + p1 * q2 - p2 * q1 + p3 * q0,
+        ],
+        axis=-1,
+    )
+
+
+def quat_from_dcm(r: np.ndarray) -> np.ndarray:
+    """Quaternion (scalar first, scalar ≥ 0) of (..., 3, 3) rotation matrices ``R``
+    (``v_A = R v_B``), by Shepperd's method: the largest squared component is taken first."""
+    r = np.asarray(r, dtype=np.float64)
+    shape = r.shape[:-2]
+    r = r.reshape(-1, 3, 3)
+    tr = r[:, 0, 0] + r[:, 1, 1] + r[:, 2, 2]
+    cand = np.stack([tr, r[:, 0, 0], r[:, 1, 1], r[:, 2, 2]], axis=1)
+    k = np.argmax(cand, axis=1)
+    q = np.empty((r.shape[0], 4))
+    for case in range(4):
+        m = k == case
+        if not np.any(m):
+            continue
+        a = r[m]
+        if case == 0:
+            s = 2.0 * np.sqrt(1.0 + tr[m])
+            q[m] = np.stack(
+                [0.25 * s, (a[:, 2, 1] - a[:, 1, 2]) / s, (a[:, 0, 2] - a[:, 2, 0]) / s, (a[:, 1, 0] - a[:, 0, 1]) / s],
+                axis=1,
+            )
+        elif case == 1:
+            s = 2.0 * np.sqrt(1.0 + a[:, 0, 0] - a[:, 1, 1] - a[:, 2, 2])
+            q[m] = np.stack(
+                [(a[:, 2, 1] - a[:, 1, 2]) / s, 0.25 * s, (a[:, 0, 1] + a[:, 1, 0]) / s, (a[:, 0, 2] + a[:, 2, 0]) / s],
+                axis=1,
+            )
+        elif case == 2:
+            s = 2.0 * np.sqrt(1.0 - a[:, 0, 0] + a[:, 1, 1] - a[:, 2, 2])
+            q[m] = np.stack(
+                [(a[:, 0, 2] - a[:, 2, 0]) / s, (a[:, 0, 1] + a[:, 1, 0]) / s, 0.25 * s, (a[:, 1, 2] + a[:, 2, 1]) / s],
+                axis=1,
+            )
+        else:
+            s = 2.0 * np.sqrt(1.0 - a[:, 0, 0] - a[:, 1, 1] + a[:, 2, 2])
+            q[m] = np.stack(
+                [(a[:, 1, 0] - a[:, 0, 1]) / s, (a[:, 0, 2] + a[:, 2, 0]) / s, (a[:, 1, 2] + a[:, 2, 1]) / s, 0.25 * s],
+                axis=1,
+            )
+    q[q[:, 0] < 0.0] *= -1.0
+    return q.reshape(shape + (4,))
+
+
+def orbital_rate(altitude_m: float) -> float:
+    """Circular-orbit rate ω_o = sqrt(μ / (R_E + h)³) [rad/s]."""
+    r = 6378137.0 + float(altitude_m)
+    return math.sqrt(3.986004418e14 / (r * r * r))
+
+
+def dcm_no(t_s: np.ndarray, orbit: dict) -> np.ndarray:
+    """O→N matrices (n, 3, 3) at times ``t_s`` for a scenario ``orbit`` table
+    (``altitude_m``, ``inclination_deg``, ``raan_deg``, ``arg_latitude_deg``): columns (v̂, ĥ, r̂),
+    ``v_N = dcm_no v_O``. Written here from MODEL-NOTES, independently of the core's ``CircularOrbit::dcm_no``."""
+    t = np.atleast_1d(np.asarray(t_s, dtype=np.float64))
+    w = orbital_rate(orbit["altitude_m"])
+    om = math.radians(orbit.get("raan_deg", 0.0))
+    inc = math.radians(orbit.get("inclination_deg", 0.0))
+    u = math.radians(orbit.get("arg_latitude_deg", 0.0)) + w * t
+    so, co = math.sin(om), math.cos(om)
+    si, ci = math.sin(inc), math.cos(inc)
+    su, cu = np.sin(u), np.cos(u)
+    rhat = np.stack([co * cu - so * su * ci, so * cu + co * su * ci, su * si], axis=-1)
+    hhat = np.broadcast_to(np.array([so * si, -co * si, ci]), rhat.shape)
+    vhat = np.cross(hhat, rhat)
+    return np.stack([vhat, hhat, rhat], axis=-1)
+
+
 DOP853 = {"simulation.method": "dop853"}
 W_COLS = ("wx_rad_s", "wy_rad_s", "wz_rad_s")
 
@@ -183,8 +271,15 @@ def test_aem_quaternion_carries_body_momentum_onto_constant_inertial_momentum(
     assert (np.linalg.norm(hb_from_kn - h_b, axis=1) / np.linalg.norm(kn0)).max() < 1e-9
 
 
-def test_numpy_dcm_no_matches_the_core_momentum_columns(dop_result: dd.Result) -> None:
-    """R(q_NB) H_B reproduces the KN columns the core computes with its own dcm_no (row by row)."""
+def test_inertial_attitude_matches_numpy_reference_and_momentum_columns(dop_result: dd.Result) -> None:
+    """The core's q_NB equals q_NO ∘ Λ built here in numpy (sign continuous), and R(q_NB) H_B
+    reproduces the KN columns the core computes through matrices (row by row)."""
+    lam = np.stack([dop_result[c] for c in ("q0", "q1", "q2", "q3")], axis=1)
+    lam /= np.linalg.norm(lam, axis=1, keepdims=True)
+    ref = quat_mul(quat_from_dcm(dcm_no(dop_result.t, dop_result.scenario["orbit"])), lam)
+    q_core = aem.inertial_attitude(dop_result)
+    ref *= np.sign(np.einsum("ij,ij->i", ref, q_core))[:, None]
+    assert np.abs(q_core - ref).max() < 1e-14
     r = aem.dcm_from_quat(aem.inertial_attitude(dop_result))
     kn = np.einsum("nij,nj->ni", r, _body_momentum(dop_result))
     kn_core = np.stack([dop_result[c] for c in ("KNx_kgm2_s", "KNy_kgm2_s", "KNz_kgm2_s")], axis=1)
@@ -192,10 +287,10 @@ def test_numpy_dcm_no_matches_the_core_momentum_columns(dop_result: dd.Result) -
     # and dcm_no itself: orthonormal, right-handed, turning about its own y axis at ω_o
     orbit = dop_result.scenario["orbit"]
     t = np.array([0.0, 100.0, 100.001])
-    m = aem.dcm_no(t, orbit)
+    m = dcm_no(t, orbit)
     assert np.allclose(np.einsum("nji,njk->nik", m, m), np.eye(3), atol=1e-15)
     assert np.allclose(np.linalg.det(m), 1.0, atol=1e-15)
-    w = aem.orbital_rate(orbit["altitude_m"])
+    w = orbital_rate(orbit["altitude_m"])
     dm = (m[2] - m[1]) / 1e-3
     cross = np.array([[0, 0, w], [0, 0, 0], [-w, 0, 0]])
     assert np.abs(dm - m[1] @ cross).max() < 1e-8
@@ -213,11 +308,11 @@ def test_quat_from_dcm_inverts_dcm_from_quat() -> None:
     q = rng.normal(size=(500, 4))
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     q[q[:, 0] < 0] *= -1
-    back = aem.quat_from_dcm(aem.dcm_from_quat(q))
+    back = quat_from_dcm(aem.dcm_from_quat(q))
     assert np.abs(back - q).max() < 1e-14
     # composition: R(p ∘ q) = R(p) R(q)
     p = q[::-1]
-    assert np.abs(aem.dcm_from_quat(aem.quat_mul(p, q)) - aem.dcm_from_quat(p) @ aem.dcm_from_quat(q)).max() < 1e-14
+    assert np.abs(aem.dcm_from_quat(quat_mul(p, q)) - aem.dcm_from_quat(p) @ aem.dcm_from_quat(q)).max() < 1e-14
 
 
 def test_cubic_hermite_between_lines_reproduces_the_attitude(tmp_path: Path) -> None:
@@ -230,7 +325,7 @@ def test_cubic_hermite_between_lines_reproduces_the_attitude(tmp_path: Path) -> 
     data = aem.read_aem(path)
     q = np.concatenate([data.quaternions[:, 3:], data.quaternions[:, :3]], axis=1)
     w = np.radians(data.angvel)
-    qd = 0.5 * aem.quat_mul(q, np.concatenate([np.zeros((len(w), 1)), w], axis=1))
+    qd = 0.5 * quat_mul(q, np.concatenate([np.zeros((len(w), 1)), w], axis=1))
     h = float(np.diff(data.t_s).max())
     s = 0.5
     qi = (
@@ -239,7 +334,7 @@ def test_cubic_hermite_between_lines_reproduces_the_attitude(tmp_path: Path) -> 
     )  # fmt: skip
     qi /= np.linalg.norm(qi, axis=1, keepdims=True)
     truth = aem.inertial_attitude(fine)[1::2]
-    rel = aem.quat_mul(qi * [1, -1, -1, -1], truth)
+    rel = quat_mul(qi * [1, -1, -1, -1], truth)
     angle = 2 * np.arcsin(np.clip(np.linalg.norm(rel[:, 1:], axis=1), 0, 1))
     assert angle.max() < 1e-9, f"Hermite midpoint error {angle.max():.3g} rad"
 
@@ -398,4 +493,3 @@ def test_write_refuses_an_empty_result(tmp_path: Path, dop_result: dd.Result) ->
     with pytest.raises(ValueError, match="no rows"):
         aem.write_aem(empty, tmp_path / "x.aem")
     assert not (tmp_path / "x.aem").exists()
-    assert math.isfinite(aem.orbital_rate(600e3))

@@ -71,3 +71,8 @@ def krylov_to_quat(roll: float, pitch: float, yaw: float) -> list[float]:
 
 def quat_to_krylov(q: Sequence[float]) -> list[float]:
     """Krylov angles [roll, pitch, yaw] (radians) of a quaternion O->B (scalar first)."""
+
+def inertial_attitude(
+    spec_json: str, t_s: Sequence[float], q_ob: Sequence[Sequence[float]]
+) -> npt.NDArray[np.float64]:
+    """q_NB = q_NO ∘ Λ (n, 4), scalar first, unit, sign continuous, from the scenario's orbit."""

@@ -35,7 +35,6 @@ import datetime as _dt
 import math
 import os
 import re
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from decimal import ROUND_HALF_EVEN, Decimal
 from typing import TYPE_CHECKING, Any
@@ -53,16 +52,10 @@ __all__ = [
     "DEFAULT_EPOCH_UTC",
     "DEFAULT_OBJECT_ID",
     "DEFAULT_OBJECT_NAME",
-    "MU_EARTH_M3_S2",
-    "R_EARTH_M",
     "dcm_from_quat",
-    "dcm_no",
     "format_epoch",
     "inertial_attitude",
-    "orbital_rate",
     "parse_epoch",
-    "quat_from_dcm",
-    "quat_mul",
     "read_aem",
     "write_aem",
 ]
@@ -75,32 +68,13 @@ DEFAULT_OBJECT_ID = "NONE"
 ORIGINATOR = "DEPLOYDYN"
 
 #: Same constants as the core (crates/deploydyn-core/src/orbit.rs).
-MU_EARTH_M3_S2 = 3.986004418e14
-R_EARTH_M = 6378137.0
 
 _NS = Decimal("0.000000001")
 
 
 # --------------------------------------------------------------------------------------------
-# Quaternion and orbit helpers (numpy, vectorised; quaternions scalar first, Hamilton product)
+# Rotation matrices of quaternions (numpy, vectorised, scalar first; for drawing and checks)
 # --------------------------------------------------------------------------------------------
-def quat_mul(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Hamilton product ``p ∘ q`` of (..., 4) arrays, scalar first."""
-    p = np.asarray(p, dtype=np.float64)
-    q = np.asarray(q, dtype=np.float64)
-    p0, p1, p2, p3 = np.moveaxis(p, -1, 0)
-    q0, q1, q2, q3 = np.moveaxis(q, -1, 0)
-    return np.stack(
-        [
-            p0 * q0 - p1 * q1 - p2 * q2 - p3 * q3,
-            p0 * q1 + p1 * q0 + p2 * q3 - p3 * q2,
-            p0 * q2 - p1 * q3 + p2 * q0 + p3 * q1,
-            p0 * q3 + p1 * q2 - p2 * q1 + p3 * q0,
-        ],
-        axis=-1,
-    )
-
-
 def dcm_from_quat(q: np.ndarray) -> np.ndarray:
     """``R(q)`` of (..., 4) unit quaternions taking A into B: ``v_A = R v_B`` (MODEL-NOTES)."""
     q = np.asarray(q, dtype=np.float64)
@@ -118,106 +92,20 @@ def dcm_from_quat(q: np.ndarray) -> np.ndarray:
     return r
 
 
-def quat_from_dcm(r: np.ndarray) -> np.ndarray:
-    """Quaternion (scalar first, scalar ≥ 0) of (..., 3, 3) rotation matrices ``R``
-    (``v_A = R v_B``), by Shepperd's method: the largest squared component is taken first."""
-    r = np.asarray(r, dtype=np.float64)
-    shape = r.shape[:-2]
-    r = r.reshape(-1, 3, 3)
-    tr = r[:, 0, 0] + r[:, 1, 1] + r[:, 2, 2]
-    cand = np.stack([tr, r[:, 0, 0], r[:, 1, 1], r[:, 2, 2]], axis=1)
-    k = np.argmax(cand, axis=1)
-    q = np.empty((r.shape[0], 4))
-    for case in range(4):
-        m = k == case
-        if not np.any(m):
-            continue
-        a = r[m]
-        if case == 0:
-            s = 2.0 * np.sqrt(1.0 + tr[m])
-            q[m] = np.stack(
-                [0.25 * s, (a[:, 2, 1] - a[:, 1, 2]) / s, (a[:, 0, 2] - a[:, 2, 0]) / s, (a[:, 1, 0] - a[:, 0, 1]) / s],
-                axis=1,
-            )
-        elif case == 1:
-            s = 2.0 * np.sqrt(1.0 + a[:, 0, 0] - a[:, 1, 1] - a[:, 2, 2])
-            q[m] = np.stack(
-                [(a[:, 2, 1] - a[:, 1, 2]) / s, 0.25 * s, (a[:, 0, 1] + a[:, 1, 0]) / s, (a[:, 0, 2] + a[:, 2, 0]) / s],
-                axis=1,
-            )
-        elif case == 2:
-            s = 2.0 * np.sqrt(1.0 - a[:, 0, 0] + a[:, 1, 1] - a[:, 2, 2])
-            q[m] = np.stack(
-                [(a[:, 0, 2] - a[:, 2, 0]) / s, (a[:, 0, 1] + a[:, 1, 0]) / s, 0.25 * s, (a[:, 1, 2] + a[:, 2, 1]) / s],
-                axis=1,
-            )
-        else:
-            s = 2.0 * np.sqrt(1.0 - a[:, 0, 0] - a[:, 1, 1] + a[:, 2, 2])
-            q[m] = np.stack(
-                [(a[:, 1, 0] - a[:, 0, 1]) / s, (a[:, 0, 2] + a[:, 2, 0]) / s, (a[:, 1, 2] + a[:, 2, 1]) / s, 0.25 * s],
-                axis=1,
-            )
-    q[q[:, 0] < 0.0] *= -1.0
-    return q.reshape(shape + (4,))
-
-
-def orbital_rate(altitude_m: float) -> float:
-    """Circular-orbit rate ω_o = sqrt(μ / (R_E + h)³) [rad/s]."""
-    r = R_EARTH_M + float(altitude_m)
-    return math.sqrt(MU_EARTH_M3_S2 / (r * r * r))
-
-
-def dcm_no(t_s: Any, orbit: Mapping[str, Any]) -> np.ndarray:
-    """O→N matrices (n, 3, 3) at times ``t_s`` for a scenario ``orbit`` table
-    (``altitude_m``, ``inclination_deg``, ``raan_deg``, ``arg_latitude_deg``): columns (v̂, ĥ, r̂),
-    ``v_N = dcm_no v_O``. The numpy twin of ``CircularOrbit::dcm_no`` in the core."""
-    t = np.atleast_1d(np.asarray(t_s, dtype=np.float64))
-    w = orbital_rate(orbit["altitude_m"])
-    om = math.radians(orbit.get("raan_deg", 0.0))
-    inc = math.radians(orbit.get("inclination_deg", 0.0))
-    u = math.radians(orbit.get("arg_latitude_deg", 0.0)) + w * t
-    so, co = math.sin(om), math.cos(om)
-    si, ci = math.sin(inc), math.cos(inc)
-    su, cu = np.sin(u), np.cos(u)
-    rhat = np.stack([co * cu - so * su * ci, so * cu + co * su * ci, su * si], axis=-1)
-    hhat = np.broadcast_to(np.array([so * si, -co * si, ci]), rhat.shape)
-    vhat = np.cross(hhat, rhat)
-    return np.stack([vhat, hhat, rhat], axis=-1)
-
-
-def _continuous_sign(q: np.ndarray) -> np.ndarray:
-    """Flip signs so that consecutive quaternions have a non-negative dot product; the first
-    has a non-negative scalar part."""
-    q = np.array(q, dtype=np.float64, copy=True)
-    if q.shape[0] == 0:
-        return q
-    if q[0, 0] < 0.0:
-        q[0] *= -1.0
-    dots = np.einsum("ij,ij->i", q[1:], q[:-1])
-    flips = np.concatenate([[1.0], np.where(dots < 0.0, -1.0, 1.0)])
-    return q * np.cumprod(flips)[:, None]
-
-
-def _orbit_table(result: Result) -> dict[str, Any]:
-    sc = result.scenario
-    if sc is None:
-        raise ValueError("the result has no scenario: the orbit (and so the inertial attitude) is unknown")
-    return sc.to_dict()["orbit"]
-
-
 def inertial_attitude(result: Result) -> np.ndarray:
     """Inertial attitude ``q_NB = q_NO ∘ Λ`` (n, 4), scalar first, unit norm, sign continuous.
 
-    ``q_NO`` comes from :func:`dcm_no` of the scenario's orbit, Λ from the ``q0..q3`` columns.
-    ``R(q_NB) = dcm_no(t) · R(Λ)``, so ``R(q_NB) H_B`` equals the ``KN`` columns.
+    Computed by the core (``deploydyn._core.inertial_attitude``: the orbit's O→N matrix, the
+    same one the momentum check uses, composed with Λ from the ``q0..q3`` columns), so
+    ``R(q_NB) = dcm_no(t) · R(Λ)`` and ``R(q_NB) H_B`` equals the ``KN`` columns.
     """
+    from . import _core
+
+    if result.scenario is None:
+        raise ValueError("the result has no scenario: the orbit (and so the inertial attitude) is unknown")
     t = np.asarray(result.t, dtype=np.float64)
     lam = np.stack([result[c] for c in ("q0", "q1", "q2", "q3")], axis=1)
-    lam = lam / np.linalg.norm(lam, axis=1, keepdims=True)
-    q_no = quat_from_dcm(dcm_no(t, _orbit_table(result)))
-    q_nb = quat_mul(q_no, lam)
-    q_nb /= np.linalg.norm(q_nb, axis=1, keepdims=True)
-    return _continuous_sign(q_nb)
+    return _core.inertial_attitude(result.scenario.to_json(), t.tolist(), lam.tolist())
 
 
 # --------------------------------------------------------------------------------------------

@@ -5,6 +5,7 @@
 //! `r̂ = (cosΩ cos u − sinΩ sin u cos i, sinΩ cos u + cosΩ sin u cos i, sin u sin i)`,
 //! `ĥ = (sinΩ sin i, −cosΩ sin i, cos i)`, `v̂ = ĥ × r̂`; the O→N matrix has columns (v̂, ĥ, r̂).
 
+use crate::math::{quat_from_dcm, quat_mul, quat_normalized, Quat};
 use nalgebra::{Matrix3, Vector3};
 
 /// Earth's gravitational parameter [m³/s²].
@@ -53,9 +54,48 @@ impl CircularOrbit {
     }
 }
 
+/// Inertial attitude `q_NB = q_NO ∘ Λ` (scalar first, unit norm) at each `t_s[i]` from the
+/// O→B quaternions `q_ob[i]`: `R(q_NB) = dcm_no(t) R(Λ)`, so `v_N = R(q_NB) v_B`. The sign is
+/// made continuous (consecutive quaternions have a non-negative dot product; the first has a
+/// non-negative scalar part), as attitude ephemerides expect.
+pub fn inertial_attitude(orbit: &CircularOrbit, t_s: &[f64], q_ob: &[Quat]) -> Vec<Quat> {
+    let mut out: Vec<Quat> = Vec::with_capacity(t_s.len());
+    for (&t, q) in t_s.iter().zip(q_ob) {
+        let mut q_nb = quat_normalized(&quat_mul(&quat_from_dcm(&orbit.dcm_no(t)), &quat_normalized(q)));
+        let flip = match out.last() {
+            None => q_nb[0] < 0.0,
+            Some(p) => p.iter().zip(&q_nb).map(|(a, b)| a * b).sum::<f64>() < 0.0,
+        };
+        if flip {
+            q_nb = q_nb.map(|x| -x);
+        }
+        out.push(q_nb);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::dcm_from_quat;
+
+    /// `R(q_NB) = dcm_no R(Λ)` at every time and the sign never jumps.
+    #[test]
+    fn inertial_attitude_composes_orbit_and_body_attitude() {
+        let o = CircularOrbit::new(600e3, 0.4, 1.0, 0.3);
+        let t: Vec<f64> = (0..400).map(|k| k as f64 * 20.0).collect();
+        let q: Vec<Quat> = t.iter().map(|&x| crate::math::krylov_to_quat(0.3, 0.002 * x, -0.1)).collect();
+        let q_nb = inertial_attitude(&o, &t, &q);
+        for i in 0..t.len() {
+            let r = o.dcm_no(t[i]) * dcm_from_quat(&q[i]);
+            assert!((dcm_from_quat(&q_nb[i]) - r).abs().max() < 1e-14);
+            if i > 0 {
+                let d: f64 = q_nb[i].iter().zip(&q_nb[i - 1]).map(|(a, b)| a * b).sum();
+                assert!(d > 0.0);
+            }
+        }
+        assert!(q_nb[0][0] >= 0.0);
+    }
 
     /// The frame is orthonormal and right-handed, and turns about its y axis at ω_o.
     #[test]

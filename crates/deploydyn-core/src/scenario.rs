@@ -330,6 +330,17 @@ impl ScenarioSpec {
         v
     }
 
+    /// The circular orbit defining O.
+    pub fn orbit(&self) -> crate::orbit::CircularOrbit {
+        let o = &self.orbit;
+        crate::orbit::CircularOrbit::new(
+            o.altitude_m,
+            o.raan_deg.to_radians(),
+            o.inclination_deg.to_radians(),
+            o.arg_latitude_deg.to_radians(),
+        )
+    }
+
     /// Carrier rigid body.
     pub fn carrier(&self) -> Carrier {
         Carrier { mass_kg: self.spacecraft.mass_kg, inertia_kgm2: self.spacecraft.inertia_kgm2.matrix() }

@@ -8,7 +8,6 @@ use crate::integrate::rk4::rk4;
 use crate::integrate::{SolveError, SolveStats};
 use crate::mass::{MassPropsProvider, NoBodies};
 use crate::math::{krylov_to_quat, quat_norm2, quat_normalized, quat_to_krylov, unwrap_angle};
-use crate::orbit::CircularOrbit;
 use crate::scenario::{Method, ScenarioSpec};
 use nalgebra::Vector3;
 use std::time::Instant;
@@ -222,13 +221,7 @@ pub fn run_with<P: MassPropsProvider + Clone + 'static>(
     keep_rows: bool,
 ) -> Result<RunOutput, CoreError> {
     let method = spec.method()?;
-    let o = &spec.orbit;
-    let orbit = CircularOrbit::new(
-        o.altitude_m,
-        o.raan_deg.to_radians(),
-        o.inclination_deg.to_radians(),
-        o.arg_latitude_deg.to_radians(),
-    );
+    let orbit = spec.orbit();
     let s = &spec.simulation;
     let mut sys = AttitudeDynamics::new(spec.carrier(), bodies.clone(), orbit, s.norm_gain_per_s);
     let tq = Vector3::from(spec.torque.constant_body_nm);

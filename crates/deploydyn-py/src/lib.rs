@@ -204,6 +204,29 @@ fn quat_to_krylov(q: [f64; 4]) -> Vec<f64> {
     q2k(&q).to_vec()
 }
 
+/// Inertial attitude q_NB = q_NO ∘ Λ (scalar first, unit, sign continuous) at the times
+/// `t_s` (n,) from the O→B quaternions `q_ob` (n, 4) of the scenario's orbit.
+#[pyfunction]
+fn inertial_attitude<'py>(
+    py: Python<'py>,
+    spec_json: &str,
+    t_s: Vec<f64>,
+    q_ob: Vec<[f64; 4]>,
+) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    if t_s.len() != q_ob.len() {
+        return Err(PyValueError::new_err(format!(
+            "inertial_attitude: {} times but {} quaternions",
+            t_s.len(),
+            q_ob.len()
+        )));
+    }
+    let spec = parse(spec_json).map_err(core_err)?;
+    let q = guarded(|| deploydyn_core::orbit::inertial_attitude(&spec.orbit(), &t_s, &q_ob))?;
+    let n = q.len();
+    let flat: Vec<f64> = q.into_iter().flatten().collect();
+    PyArray1::from_vec(py, flat).reshape([n, 4])
+}
+
 /// The `deploydyn._core` module.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -214,6 +237,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(mass_props, m)?)?;
     m.add_function(wrap_pyfunction!(krylov_to_quat, m)?)?;
+    m.add_function(wrap_pyfunction!(inertial_attitude, m)?)?;
     m.add_function(wrap_pyfunction!(quat_to_krylov, m)?)?;
     m.add("COLUMNS", COLUMNS.to_vec())?;
     Ok(())
