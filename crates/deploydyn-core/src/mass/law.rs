@@ -91,6 +91,81 @@ impl DrumLaw {
     }
 }
 
+/// A deployment programme: the natural coordinate of a body (drum angle, hinge angle, slide
+/// distance) as a function of time, from 0 to its total `total` (Ψ, angle, distance). Progress is
+/// `p(t) = coordinate(t, 1.0)`. Every body's law is one of these; it is the only place where a
+/// body's timing lives.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Law {
+    /// The paper's three-phase law (opening ramp, coast, closing ramp).
+    Ramp(RampLaw),
+}
+
+/// Timing of the three-phase law (MODEL-NOTES "Deployment law").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RampLaw {
+    /// Start t0 [s].
+    pub start_s: f64,
+    /// Duration T [s].
+    pub duration_s: f64,
+    /// Ramp time τ [s].
+    pub ramp_s: f64,
+    /// Ramp shape.
+    pub shape: RampShape,
+}
+
+impl RampLaw {
+    /// The drum law with total turn `total` (the same arithmetic as [`DrumLaw::psi`]).
+    #[inline]
+    pub fn drum(&self, total: f64) -> DrumLaw {
+        DrumLaw {
+            start_s: self.start_s,
+            duration_s: self.duration_s,
+            ramp_s: self.ramp_s,
+            total_turn_rad: total,
+            shape: self.shape,
+        }
+    }
+}
+
+impl Law {
+    /// The coordinate jet `(q, q̇, q̈)` at `t_s` for a total travel `total`: 0 before the start,
+    /// `total` after the end.
+    #[inline]
+    pub fn coordinate(&self, t_s: f64, total: f64) -> Jet {
+        match self {
+            Law::Ramp(r) => r.drum(total).psi(t_s),
+        }
+    }
+
+    /// Progress `p(t)` from 0 to 1 with its derivatives.
+    #[inline]
+    pub fn progress(&self, t_s: f64) -> Jet {
+        self.coordinate(t_s, 1.0)
+    }
+
+    /// Time the motion starts [s].
+    pub fn start_s(&self) -> f64 {
+        match self {
+            Law::Ramp(r) => r.start_s,
+        }
+    }
+
+    /// Time the motion ends (p = 1 from then on) [s].
+    pub fn end_s(&self) -> f64 {
+        match self {
+            Law::Ramp(r) => r.start_s + r.duration_s,
+        }
+    }
+
+    /// Times where the law is less smooth (adaptive integrators step onto them).
+    pub fn breakpoints_s(&self) -> Vec<f64> {
+        match self {
+            Law::Ramp(r) => r.drum(1.0).breakpoints_s(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

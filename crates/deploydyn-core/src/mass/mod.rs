@@ -10,6 +10,7 @@ pub mod law;
 pub mod ring;
 
 use crate::error::CoreError;
+use crate::math::Jet;
 use nalgebra::{Matrix3, Vector3};
 
 /// Mass properties of one carried body about C1, B components, SI units.
@@ -64,8 +65,35 @@ impl MassProps {
     }
 }
 
-/// Scalar outputs a carried body offers for the time series (ring: drum angle, ring tape length,
-/// ring radius). Bodies without such quantities report zeros.
+/// Anything with mass properties that are a prescribed function of time.
+pub trait MassPropsProvider: Send + Sync {
+    /// Mass properties at time `t_s` (a pure function of time).
+    fn mass_props(&self, t_s: f64) -> MassProps;
+    /// Times where the prescribed motion is less smooth; adaptive integrators step onto them.
+    fn breakpoints_s(&self) -> Vec<f64> {
+        Vec::new()
+    }
+    /// True when the properties do not depend on time (fixed geometry): the dynamics then
+    /// evaluate them once (the hub-only fast path).
+    fn is_static(&self) -> bool {
+        false
+    }
+    /// From this time on the properties no longer change (every motion has ended); `+inf` when
+    /// unknown. The dynamics evaluate them once after it.
+    fn static_after_s(&self) -> f64 {
+        if self.is_static() {
+            f64::NEG_INFINITY
+        } else {
+            f64::INFINITY
+        }
+    }
+    /// Ring quantities for the 0.1 columns `psi_rad, s_m, rk_m` (zeros for other bodies).
+    fn deployment_state(&self, _t_s: f64) -> DeploymentState {
+        DeploymentState::default()
+    }
+}
+
+/// The ring quantities of the 0.1 output columns.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct DeploymentState {
     /// Drum angle `psi_drum` [rad].
@@ -76,24 +104,28 @@ pub struct DeploymentState {
     pub rk_m: f64,
 }
 
-/// A carried body whose geometry is a prescribed function of time.
-pub trait MassPropsProvider: Send + Sync {
-    /// Short name for messages.
-    fn name(&self) -> &str;
-    /// Mass properties at time `t_s` (a pure function of time).
-    fn mass_props(&self, t_s: f64) -> MassProps;
-    /// Times where the prescribed motion is less smooth; adaptive integrators step onto them.
-    fn breakpoints_s(&self) -> Vec<f64> {
-        Vec::new()
+/// A carried body of the scenario: a [`MassPropsProvider`] that also reports its programme and
+/// its natural coordinate for the output table.
+pub trait CarriedBody: MassPropsProvider {
+    /// Kind name as in the scenario (`"ring"`, `"boom"`, `"hinge"`, `"slide"`, `"table"`).
+    fn kind(&self) -> &'static str;
+    /// Its deployment programme (`None` for a table body, whose motion is its table).
+    fn law(&self) -> Option<&law::Law>;
+    /// Progress `p(t)` from 0 to 1.
+    fn progress(&self, t_s: f64) -> f64;
+    /// Column suffix of the natural coordinate with its unit (`"psi_rad"`, `"angle_deg"`,
+    /// `"distance_m"`, `"length_m"`), or `None`.
+    fn coordinate_name(&self) -> Option<&'static str>;
+    /// The natural coordinate and its first two time derivatives, in the column's unit.
+    fn coordinate(&self, _t_s: f64) -> Jet {
+        Jet::c(0.0)
     }
-    /// Quantities for the output table.
-    fn deployment_state(&self, _t_s: f64) -> DeploymentState {
-        DeploymentState::default()
-    }
-    /// True when the properties do not depend on time (fixed geometry): the dynamics then
-    /// evaluate them once (the hub-only fast path).
-    fn is_static(&self) -> bool {
-        false
+    /// Time the body's motion starts and ends [s].
+    fn motion_span_s(&self) -> (f64, f64) {
+        match self.law() {
+            Some(l) => (l.start_s(), l.end_s()),
+            None => (0.0, 0.0),
+        }
     }
 }
 
@@ -102,34 +134,11 @@ pub trait MassPropsProvider: Send + Sync {
 pub struct NoBodies;
 
 impl MassPropsProvider for NoBodies {
-    fn name(&self) -> &str {
-        "none"
-    }
     fn mass_props(&self, _t_s: f64) -> MassProps {
         MassProps::zero()
     }
     fn is_static(&self) -> bool {
         true
-    }
-}
-
-impl<P: MassPropsProvider> MassPropsProvider for Vec<P> {
-    fn name(&self) -> &str {
-        "bodies"
-    }
-    fn mass_props(&self, t_s: f64) -> MassProps {
-        self.iter().fold(MassProps::zero(), |acc, b| acc.add(&b.mass_props(t_s)))
-    }
-    fn breakpoints_s(&self) -> Vec<f64> {
-        let mut v: Vec<f64> = self.iter().flat_map(|b| b.breakpoints_s()).collect();
-        v.sort_by(|a, b| a.total_cmp(b));
-        v
-    }
-    fn deployment_state(&self, t_s: f64) -> DeploymentState {
-        self.first().map(|b| b.deployment_state(t_s)).unwrap_or_default()
-    }
-    fn is_static(&self) -> bool {
-        self.iter().all(|b| b.is_static())
     }
 }
 

@@ -267,9 +267,6 @@ impl RingAntenna {
 }
 
 impl MassPropsProvider for RingAntenna {
-    fn name(&self) -> &str {
-        "ring antenna"
-    }
     #[inline]
     fn mass_props(&self, t_s: f64) -> MassProps {
         self.props_from_state(&self.state(t_s))
