@@ -1,10 +1,14 @@
 //! Effect of each erratum of the paper on the paper scenario: every variant wraps the corrected
 //! ring deployer and changes exactly one formula back to what the paper (or its OCR) prints.
 //! `cargo run --release -p deploydyn-core --example errata` prints the table used in docs/model.md.
+use deploydyn_core::mass::bodies::{Bodies, Body, CustomBody, NamedBody};
+use deploydyn_core::mass::law::Law;
 use deploydyn_core::mass::ring::RingAntenna;
-use deploydyn_core::mass::{DeploymentState, MassProps, MassPropsProvider};
-use deploydyn_core::sim::run_with;
+use deploydyn_core::mass::{CarriedBody, DeploymentState, MassProps, MassPropsProvider};
+use deploydyn_core::scenario::Method;
+use deploydyn_core::sim::{run_with, RunOptions};
 use deploydyn_core::ScenarioSpec;
+use std::sync::Arc;
 
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 enum Variant {
@@ -32,9 +36,6 @@ struct Wrapped {
 }
 
 impl MassPropsProvider for Wrapped {
-    fn name(&self) -> &str {
-        "variant"
-    }
     fn mass_props(&self, t: f64) -> MassProps {
         let st = self.ring.state(t);
         let mut p = self.ring.props_from_state(&st);
@@ -96,12 +97,33 @@ impl MassPropsProvider for Wrapped {
     }
 }
 
+impl CarriedBody for Wrapped {
+    fn kind(&self) -> &'static str {
+        "ring"
+    }
+    fn law(&self) -> Option<&Law> {
+        Some(&self.ring.law)
+    }
+    fn progress(&self, t: f64) -> f64 {
+        self.ring.progress(t)
+    }
+    fn coordinate_name(&self) -> Option<&'static str> {
+        None
+    }
+}
+
+fn bodies(ring: &RingAntenna, v: Variant) -> Bodies {
+    let w = Wrapped { ring: ring.clone(), v };
+    Bodies { items: vec![NamedBody { name: "antenna".into(), body: Body::Custom(CustomBody(Arc::new(w))) }] }
+}
+
 fn main() {
     let mut spec = ScenarioSpec::paper();
-    spec.simulation.method = "dop853".into();
+    spec.simulation.method = Method::Dop853;
     spec.simulation.rtol = 1e-12;
     let ring = spec.ring().unwrap().unwrap();
-    let base = run_with(&spec, Wrapped { ring, v: Variant::Corrected }, false).unwrap().summary;
+    let opts = RunOptions { keep_rows: false, ..RunOptions::default() };
+    let base = run_with(&spec, bodies(&ring, Variant::Corrected), &opts, vec![]).unwrap().summary;
     println!("| variant | final roll, pitch, yaw [deg] | change vs corrected [deg] | max dKN [kg m²/s] | max ‖K_r‖ |");
     println!("|---|---|---|---|---|");
     for v in [
@@ -114,7 +136,7 @@ fn main() {
         Variant::NoSpiralMoment,
         Variant::MaterialVc,
     ] {
-        let s = run_with(&spec, Wrapped { ring, v }, false).unwrap().summary;
+        let s = run_with(&spec, bodies(&ring, v), &opts, vec![]).unwrap().summary;
         let a = s.final_state.krylov_deg;
         let b = base.final_state.krylov_deg;
         println!(

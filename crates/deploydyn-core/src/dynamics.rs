@@ -13,10 +13,19 @@ use crate::integrate::OdeSystem;
 use crate::mass::{Carrier, MassPropsProvider, SystemProps};
 use crate::math::{dcm_from_quat, dcm_row2, quat_normalized, Quat};
 use crate::orbit::CircularOrbit;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 /// Dimension of the state vector.
 pub const STATE_DIM: usize = 7;
+/// Dimension of the state with the external angular impulse `∫ m_N dt` (N components, kg m²/s)
+/// appended: the momentum balance `K_N(t) = K_N(0) + ∫ m_N dt` is then checked against the
+/// impulse integrated alongside the attitude (torqued runs).
+pub const STATE_DIM_IMPULSE: usize = 10;
+
+/// How often (in right-hand-side calls) the cancellation flag is read.
+const CANCEL_CHECK_EVERY: u64 = 4096;
 
 /// External torque about C in B axes [N m]; the hook for gravity gradient, control, etc.
 pub trait TorqueModel: Send + Sync {
@@ -24,13 +33,32 @@ pub trait TorqueModel: Send + Sync {
     fn torque_b_nm(&self, t_s: f64, q_ob: &Quat, omega_b: &Vector3<f64>, props: &SystemProps) -> Vector3<f64>;
 }
 
-/// A torque constant in body axes.
-#[derive(Debug, Clone, Copy)]
-pub struct ConstantBodyTorque(pub Vector3<f64>);
+/// One external torque about C. The built-in models are enum variants (no virtual call);
+/// `Custom` takes any [`TorqueModel`].
+pub enum TorqueTerm {
+    /// A torque constant in body axes [N m].
+    ConstantBody(Vector3<f64>),
+    /// The gravity-gradient torque of the circular orbit, `3ω_o² ẑ × (Θ^C ẑ)` with the
+    /// time-varying `Θ^C` ([`crate::torque`]).
+    GravityGradient {
+        /// Orbital rate ω_o [rad/s].
+        rate_rad_s: f64,
+    },
+    /// A user model.
+    Custom(Box<dyn TorqueModel>),
+}
 
-impl TorqueModel for ConstantBodyTorque {
-    fn torque_b_nm(&self, _t: f64, _q: &Quat, _w: &Vector3<f64>, _p: &SystemProps) -> Vector3<f64> {
-        self.0
+impl TorqueTerm {
+    /// The torque in B [N m].
+    #[inline]
+    pub fn torque_b_nm(&self, t: f64, q: &Quat, w: &Vector3<f64>, p: &SystemProps) -> Vector3<f64> {
+        match self {
+            TorqueTerm::ConstantBody(m) => *m,
+            TorqueTerm::GravityGradient { rate_rad_s } => {
+                crate::torque::gravity_gradient_b(q, &p.theta_kgm2, *rate_rad_s)
+            }
+            TorqueTerm::Custom(m) => m.torque_b_nm(t, q, w, p),
+        }
     }
 }
 
@@ -46,6 +74,9 @@ struct PropsCache {
     evals: u64,
     /// Fixed geometry: slot 0, once filled, serves every time.
     fixed: bool,
+    /// From this time on the properties are constant: a slot filled at or after it serves every
+    /// later time.
+    static_after: f64,
 }
 
 /// The attitude equations of motion of a carrier with carried bodies `P`.
@@ -58,8 +89,11 @@ pub struct AttitudeDynamics<P: MassPropsProvider> {
     pub orbit: CircularOrbit,
     /// Norm-correction gain k [1/s].
     pub norm_gain_per_s: f64,
-    /// Optional external torque (zero when `None`).
-    pub torque: Option<Box<dyn TorqueModel>>,
+    /// External torques about C (they add up; none = torque-free).
+    pub torques: Vec<TorqueTerm>,
+    /// Set from another thread to stop the run (checked every few thousand evaluations).
+    pub cancel: Option<Arc<AtomicBool>>,
+    calls: u64,
     cache: PropsCache,
 }
 
@@ -67,13 +101,23 @@ impl<P: MassPropsProvider> AttitudeDynamics<P> {
     /// Assemble the equations of motion.
     pub fn new(carrier: Carrier, bodies: P, orbit: CircularOrbit, norm_gain_per_s: f64) -> Self {
         let fixed = bodies.is_static();
+        let static_after = bodies.static_after_s();
         AttitudeDynamics {
             carrier,
             bodies,
             orbit,
             norm_gain_per_s,
-            torque: None,
-            cache: PropsCache { t: [f64::NAN; 2], p: [SystemProps::zero(); 2], oldest: 0, evals: 0, fixed },
+            torques: Vec::new(),
+            cancel: None,
+            calls: 0,
+            cache: PropsCache {
+                t: [f64::NAN; 2],
+                p: [SystemProps::zero(); 2],
+                oldest: 0,
+                evals: 0,
+                fixed,
+                static_after,
+            },
         }
     }
 
@@ -97,6 +141,14 @@ impl<P: MassPropsProvider> AttitudeDynamics<P> {
         if c.t[1] == t_s {
             return Ok(1);
         }
+        if t_s >= c.static_after {
+            if c.t[0] >= c.static_after {
+                return Ok(0);
+            }
+            if c.t[1] >= c.static_after {
+                return Ok(1);
+            }
+        }
         let slot = if c.fixed { 0 } else { c.oldest };
         c.t[slot] = f64::NAN;
         let body = self.bodies.mass_props(t_s);
@@ -108,7 +160,7 @@ impl<P: MassPropsProvider> AttitudeDynamics<P> {
     }
 
     /// Total angular momentum about C in N components [kg m²/s].
-    pub fn angular_momentum_n(&self, t_s: f64, y: &[f64; STATE_DIM], props: &SystemProps) -> Vector3<f64> {
+    pub fn angular_momentum_n(&self, t_s: f64, y: &[f64], props: &SystemProps) -> Vector3<f64> {
         let q = quat_normalized(&[y[0], y[1], y[2], y[3]]);
         let w = Vector3::new(y[4], y[5], y[6]);
         let h_b = props.theta_kgm2 * w + props.kr_kgm2_s;
@@ -131,19 +183,31 @@ pub fn omega_dot(p: &SystemProps, w: &Vector3<f64>, torque: &Vector3<f64>) -> Ve
     p.theta_inv * rhs
 }
 
-impl<P: MassPropsProvider> OdeSystem<STATE_DIM> for AttitudeDynamics<P> {
-    type Error = CoreError;
-
+impl<P: MassPropsProvider> AttitudeDynamics<P> {
+    /// Sum of the external torques in B [N m].
     #[inline]
-    fn rhs(&mut self, t: f64, y: &[f64; STATE_DIM], dy: &mut [f64; STATE_DIM]) -> Result<(), CoreError> {
+    pub fn torque_b_nm(&self, t: f64, q: &Quat, w: &Vector3<f64>, p: &SystemProps) -> Vector3<f64> {
+        let mut m = Vector3::zeros();
+        for tq in &self.torques {
+            m += tq.torque_b_nm(t, q, w, p);
+        }
+        m
+    }
+
+    /// The attitude part of the right-hand side; returns the torque in B.
+    #[inline]
+    fn attitude_rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<Vector3<f64>, CoreError> {
+        if let Some(flag) = &self.cancel {
+            self.calls = self.calls.wrapping_add(1);
+            if self.calls % CANCEL_CHECK_EVERY == 0 && flag.load(Ordering::Relaxed) {
+                return Err(CoreError::Cancelled);
+            }
+        }
         let slot = self.cached_slot(t)?;
         let p = &self.cache.p[slot];
         let q: Quat = [y[0], y[1], y[2], y[3]];
         let w = Vector3::new(y[4], y[5], y[6]);
-        let tq = match &self.torque {
-            None => Vector3::zeros(),
-            Some(m) => m.torque_b_nm(t, &q, &w, p),
-        };
+        let tq = if self.torques.is_empty() { Vector3::zeros() } else { self.torque_b_nm(t, &q, &w, p) };
         let wd = omega_dot(p, &w, &tq);
         let wo = self.orbit.rate_rad_s * dcm_row2(&q);
         let wr = w - wo;
@@ -159,11 +223,37 @@ impl<P: MassPropsProvider> OdeSystem<STATE_DIM> for AttitudeDynamics<P> {
         dy[4] = wd.x;
         dy[5] = wd.y;
         dy[6] = wd.z;
+        Ok(tq)
+    }
+}
+
+impl<P: MassPropsProvider> OdeSystem<STATE_DIM> for AttitudeDynamics<P> {
+    type Error = CoreError;
+
+    #[inline]
+    fn rhs(&mut self, t: f64, y: &[f64; STATE_DIM], dy: &mut [f64; STATE_DIM]) -> Result<(), CoreError> {
+        self.attitude_rhs(t, y, dy).map(|_| ())
+    }
+}
+
+/// With the impulse: `d/dt ∫ m_N dt = m_N = C_NO(t) R(Λ) m_B` (Λ normalised).
+impl<P: MassPropsProvider> OdeSystem<STATE_DIM_IMPULSE> for AttitudeDynamics<P> {
+    type Error = CoreError;
+
+    #[inline]
+    fn rhs(
+        &mut self,
+        t: f64,
+        y: &[f64; STATE_DIM_IMPULSE],
+        dy: &mut [f64; STATE_DIM_IMPULSE],
+    ) -> Result<(), CoreError> {
+        let m_b = self.attitude_rhs(t, y, dy)?;
+        let q = quat_normalized(&[y[0], y[1], y[2], y[3]]);
+        let m_n = self.orbit.dcm_no(t) * (dcm_from_quat(&q) * m_b);
+        dy[7] = m_n.x;
+        dy[8] = m_n.y;
+        dy[9] = m_n.z;
         Ok(())
     }
 }
 
-/// Convenience: diagonal matrix from principal moments.
-pub fn diag(v: [f64; 3]) -> Matrix3<f64> {
-    Matrix3::from_diagonal(&Vector3::new(v[0], v[1], v[2]))
-}

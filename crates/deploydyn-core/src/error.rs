@@ -25,6 +25,9 @@ pub enum CoreError {
         /// Time of the failure [s].
         t_s: f64,
     },
+    /// The run was cancelled (an interrupt from the caller).
+    #[error("cancelled")]
+    Cancelled,
     /// A non-finite mass property or state was met at `t_s`.
     #[error("non-finite {what} at t = {t_s} s")]
     NonFinite {

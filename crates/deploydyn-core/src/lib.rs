@@ -36,6 +36,7 @@
 // `!(x > 0.0)` is how we reject NaN together with out-of-range values; keep it readable.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod bodyspec;
 pub mod dynamics;
 pub mod error;
 pub mod integrate;
@@ -43,7 +44,9 @@ pub mod mass;
 pub mod math;
 pub mod orbit;
 pub mod scenario;
+pub mod schema;
 pub mod sim;
+pub mod torque;
 
 pub use error::CoreError;
 pub use scenario::ScenarioSpec;

@@ -5,6 +5,7 @@
 //! `r̂ = (cosΩ cos u − sinΩ sin u cos i, sinΩ cos u + cosΩ sin u cos i, sin u sin i)`,
 //! `ĥ = (sinΩ sin i, −cosΩ sin i, cos i)`, `v̂ = ĥ × r̂`; the O→N matrix has columns (v̂, ĥ, r̂).
 
+use crate::error::CoreError;
 use crate::math::{quat_from_dcm, quat_mul, quat_normalized, Quat};
 use nalgebra::{Matrix3, Vector3};
 
@@ -72,6 +73,78 @@ pub fn inertial_attitude(orbit: &CircularOrbit, t_s: &[f64], q_ob: &[Quat]) -> V
         out.push(q_nb);
     }
     out
+}
+
+/// Check `simulation.epoch_utc`: `YYYY-MM-DD[THH:MM[:SS[.fff]]]` with an optional `Z` or
+/// `+00:00` (the epoch is UTC; other offsets are refused rather than silently reinterpreted),
+/// a year from 1957 to 2500 (spaceflight; every writer, including the CCSDS day-of-year
+/// format, can represent it), and a valid calendar date and time of day.
+pub fn check_epoch(text: &str) -> Result<(), CoreError> {
+    let allowed = "an ISO 8601 UTC date-time from 1957 to 2500, e.g. \"2026-01-01T00:00:00\" (no offset, Z or +00:00)";
+    let bad = |problem: &str| Err(CoreError::config("simulation.epoch_utc", format!("{text:?}"), problem, allowed));
+    let mut t = text.trim();
+    if t != text || t.is_empty() {
+        return bad("is not an ISO 8601 date-time");
+    }
+    for suffix in ["Z", "+00:00", "+0000"] {
+        if let Some(s) = t.strip_suffix(suffix) {
+            t = s;
+            break;
+        }
+    }
+    let (date, time) = match t.split_once(['T', ' ']) {
+        Some((d, tm)) => (d, Some(tm)),
+        None => (t, None),
+    };
+    let num = |s: &str| -> Option<u32> {
+        if !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit()) {
+            s.parse().ok()
+        } else {
+            None
+        }
+    };
+    let dp: Vec<&str> = date.split('-').collect();
+    if dp.len() != 3 || dp[0].len() != 4 || dp[1].len() != 2 || dp[2].len() != 2 {
+        return bad("is not an ISO 8601 date-time");
+    }
+    let (Some(y), Some(m), Some(d)) = (num(dp[0]), num(dp[1]), num(dp[2])) else {
+        return bad("is not an ISO 8601 date-time");
+    };
+    if !(1957..=2500).contains(&y) {
+        return bad("has a year outside 1957..2500");
+    }
+    let leap = (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
+    let mdays = [31, if leap { 29 } else { 28 }, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31];
+    if !(1..=12).contains(&m) || d < 1 || d > mdays[(m - 1) as usize] {
+        return bad("is not a calendar date");
+    }
+    if let Some(tm) = time {
+        if tm.contains(['+', '-']) {
+            return bad("has a UTC offset other than Z or +00:00");
+        }
+        let (hms, frac) = match tm.split_once('.') {
+            Some((a, f)) => (a, Some(f)),
+            None => (tm, None),
+        };
+        if let Some(f) = frac {
+            if num(f).is_none() && !f.is_empty() {
+                return bad("is not an ISO 8601 date-time");
+            }
+        }
+        let p: Vec<&str> = hms.split(':').collect();
+        if !(2..=3).contains(&p.len()) || p.iter().any(|x| x.len() != 2) {
+            return bad("is not an ISO 8601 date-time");
+        }
+        let v: Vec<Option<u32>> = p.iter().map(|x| num(x)).collect();
+        if v.iter().any(|x| x.is_none()) {
+            return bad("is not an ISO 8601 date-time");
+        }
+        let (h, mi, s) = (v[0].unwrap_or(0), v[1].unwrap_or(0), v.get(2).copied().flatten().unwrap_or(0));
+        if h > 23 || mi > 59 || s > 59 {
+            return bad("is not a time of day (leap seconds are not supported)");
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -5,10 +5,13 @@
 //! checks here guarantee that whatever reaches the engine is finite and physical, so the engine
 //! never panics on user input.
 
+pub use crate::bodyspec::BodySpec;
 use crate::error::CoreError;
+use crate::mass::bodies::{Bodies, Body, NamedBody};
 use crate::mass::law::RampShape;
 use crate::mass::ring::{DeploymentTiming, RingAntenna, RingAntennaParams};
-use crate::mass::Carrier;
+use crate::mass::{Carrier, CarriedBody};
+use crate::schema::{self, fmt_val};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -68,7 +71,7 @@ pub struct AntennaSpec {
     pub drum_center_m: [f64; 3],
 }
 
-/// `[deployment]`: timing of the drum-angle programme.
+/// `[deployment]`: timing of the drum-angle programme of the `[antenna]` shorthand.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DeploymentSpec {
@@ -78,9 +81,9 @@ pub struct DeploymentSpec {
     pub duration_s: f64,
     /// τ [s].
     pub ramp_s: f64,
-    /// "septic" | "cycloidal".
-    #[serde(default = "default_shape")]
-    pub ramp_shape: String,
+    /// Ramp shape (`"septic"` | `"cycloidal"`).
+    #[serde(default)]
+    pub ramp_shape: RampShape,
 }
 
 /// `[orbit]`: circular orbit.
@@ -113,8 +116,8 @@ pub struct InitialSpec {
 pub struct SimulationSpec {
     /// End time [s].
     pub t_end_s: f64,
-    /// "rk4" | "dop853".
-    pub method: String,
+    /// Integrator.
+    pub method: Method,
     /// RK4 step; DOP853 initial step [s].
     pub step_s: f64,
     /// DOP853 relative tolerance.
@@ -137,19 +140,41 @@ pub struct SimulationSpec {
     pub accuracy_rel_threshold: f64,
 }
 
-/// `[torque]`: external torque (zero unless configured).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// `[torque]`: external torques about C (none unless configured); they add up.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TorqueSpec {
     /// Constant torque in body axes [N m].
     #[serde(default)]
     pub constant_body_nm: [f64; 3],
+    /// Gravity-gradient torque of the circular orbit (default off: the paper's torque-free case).
+    #[serde(default)]
+    pub gravity_gradient: bool,
 }
 
-impl Default for TorqueSpec {
+/// `[output]`: what the run reports besides the time series.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// Body axis whose angle to the local zenith is reported (`"+z"` by default).
+    #[serde(default = "default_axis")]
+    pub zenith_axis: String,
+    /// Zenith angle [deg] below which the last orbit counts as captured.
+    #[serde(default = "default_capture")]
+    pub capture_deg: f64,
+}
+
+impl Default for OutputSpec {
     fn default() -> Self {
-        TorqueSpec { constant_body_nm: [0.0; 3] }
+        OutputSpec { zenith_axis: default_axis(), capture_deg: default_capture() }
     }
+}
+
+fn default_axis() -> String {
+    "+z".into()
+}
+fn default_capture() -> f64 {
+    30.0
 }
 
 /// One run, exactly as in a scenario TOML file.
@@ -158,20 +183,27 @@ impl Default for TorqueSpec {
 pub struct ScenarioSpec {
     /// Carrier.
     pub spacecraft: SpacecraftSpec,
-    /// Ring antenna; `None` = rigid body of fixed geometry.
-    #[serde(default)]
+    /// Ring antenna shorthand (one body of kind `ring` named `antenna`); `None` = none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub antenna: Option<AntennaSpec>,
-    /// Deployment timing (ignored without an antenna).
-    pub deployment: DeploymentSpec,
+    /// Deployment timing of the `[antenna]` (required with it, an error without it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub deployment: Option<DeploymentSpec>,
+    /// Carried bodies (`[[bodies]]`), after the `[antenna]` shorthand.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub bodies: Vec<BodySpec>,
     /// Orbit.
     pub orbit: OrbitSpec,
     /// Initial conditions.
     pub initial: InitialSpec,
     /// Integration and output.
     pub simulation: SimulationSpec,
-    /// External torque.
+    /// External torques.
     #[serde(default)]
     pub torque: TorqueSpec,
+    /// Output options.
+    #[serde(default)]
+    pub output: OutputSpec,
 }
 
 fn default_name() -> String {
@@ -179,9 +211,6 @@ fn default_name() -> String {
 }
 fn default_id() -> String {
     "NONE".into()
-}
-fn default_shape() -> String {
-    "septic".into()
 }
 fn default_gain() -> f64 {
     1.0
@@ -197,7 +226,8 @@ fn default_accuracy() -> f64 {
 }
 
 /// Integration method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Method {
     /// Fixed-step RK4.
     Rk4,
@@ -218,25 +248,97 @@ impl Method {
 /// Relative slack when counting output intervals (0.1 into 300 gives 3000, not 3001).
 const GRID_SLACK: f64 = 1e-9;
 
-fn pos(key: &str, v: f64) -> Result<(), CoreError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(CoreError::config(key, v, "must be finite and > 0", "a finite number > 0"))
-    }
+/// Default limit on the number of output rows of one run.
+pub const DEFAULT_MAX_ROWS: u64 = 10_000_000;
+/// Limit on the number of fixed steps of one RK4 run.
+pub const MAX_RK4_STEPS: f64 = 2e9;
+
+fn chk(path: &str, v: f64) -> Result<f64, CoreError> {
+    schema::check(path, path, v)
 }
-fn nonneg(key: &str, v: f64) -> Result<(), CoreError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(CoreError::config(key, v, "must be finite and >= 0", "a finite number >= 0"))
+
+fn vec_finite(path: &str, v: &[f64]) -> Result<(), CoreError> {
+    for (i, x) in v.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(CoreError::config(format!("{path}[{i}]"), fmt_val(*x), "is not finite", schema::allowed(path)));
+        }
     }
+    Ok(())
 }
-fn finite(key: &str, v: &[f64]) -> Result<(), CoreError> {
-    match v.iter().find(|x| !x.is_finite()) {
-        None => Ok(()),
-        Some(x) => Err(CoreError::config(key, x, "is not finite", "finite numbers")),
+
+fn vec_bounded(path: &str, v: &[f64], limit: f64) -> Result<(), CoreError> {
+    vec_finite(path, v)?;
+    for (i, x) in v.iter().enumerate() {
+        if x.abs() > limit {
+            return Err(CoreError::config(
+                format!("{path}[{i}]"),
+                fmt_val(*x),
+                format!("exceeds {} in magnitude", fmt_val(limit)),
+                format!("|value| <= {}", fmt_val(limit)),
+            ));
+        }
     }
+    Ok(())
+}
+
+/// Check an inertia given as moments or a tensor: finite, symmetric, positive definite, and
+/// satisfying the triangle inequalities of a physical body. `shown` names the key.
+pub fn check_inertia(shown: &str, schema_path: &str, inertia: &InertiaSpec, allow_flat: bool) -> Result<Matrix3<f64>, CoreError> {
+    let allowed = schema::allowed(schema_path);
+    let text = match inertia {
+        InertiaSpec::Principal(d) => format!("{d:?}"),
+        InertiaSpec::Full(m) => format!("{m:?}"),
+    };
+    let bad = |problem: String| Err(CoreError::config(shown, &text, problem, allowed.clone()));
+    let j = inertia.matrix();
+    for (i, x) in j.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(CoreError::config(format!("{shown}[{}]", i), fmt_val(*x), "is not finite", allowed.clone()));
+        }
+    }
+    let scale = j.abs().max();
+    if scale > 1e12 {
+        return bad(format!("has entries above 1e12 kg m^2 ({})", fmt_val(scale)));
+    }
+    if let InertiaSpec::Principal(d) = inertia {
+        for (i, m) in d.iter().enumerate() {
+            if !(*m > 0.0) && !(allow_flat && *m == 0.0) {
+                return Err(CoreError::config(format!("{shown}[{i}]"), fmt_val(*m), "must be > 0", allowed.clone()));
+            }
+        }
+    }
+    for (r, c) in [(0, 1), (0, 2), (1, 2)] {
+        if (j[(r, c)] - j[(c, r)]).abs() > 1e-9 * scale {
+            return bad(format!(
+                "is not symmetric: [{r}][{c}]={} but [{c}][{r}]={} (relative tolerance 1e-9)",
+                fmt_val(j[(r, c)]),
+                fmt_val(j[(c, r)])
+            ));
+        }
+    }
+    let sym = (j + j.transpose()) * 0.5;
+    let mut e: Vec<f64> = SymmetricEigen::new(sym).eigenvalues.iter().copied().collect();
+    e.sort_by(|a, b| a.total_cmp(b));
+    if !(e[0] > 0.0) && !(allow_flat && e[0] >= -1e-12 * scale) {
+        return bad(format!("is not positive definite (eigenvalues {e:?})"));
+    }
+    let total = e.iter().map(|x| x.abs()).sum::<f64>();
+    if e[2] > e[0] + e[1] + 1e-12 * total {
+        return bad(format!(
+            "violates the triangle inequality: the largest principal moment {} exceeds the sum of the other two ({})",
+            fmt_val(e[2]),
+            fmt_val(e[0] + e[1])
+        ));
+    }
+    Ok(sym)
+}
+
+/// What a validated scenario says about itself beyond errors: warnings for settings that are
+/// allowed but probably not meant (a law cut off by `t_end_s`, one that never starts).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Checked {
+    /// One line each, `key.path: what`.
+    pub warnings: Vec<String>,
 }
 
 impl ScenarioSpec {
@@ -258,7 +360,13 @@ impl ScenarioSpec {
                 drum_inertia_kgm2: 0.01,
                 drum_center_m: [1.0, 0.2, 0.2],
             }),
-            deployment: DeploymentSpec { start_s: 0.0, duration_s: 300.0, ramp_s: 50.0, ramp_shape: default_shape() },
+            deployment: Some(DeploymentSpec {
+                start_s: 0.0,
+                duration_s: 300.0,
+                ramp_s: 50.0,
+                ramp_shape: RampShape::Septic,
+            }),
+            bodies: vec![],
             orbit: OrbitSpec {
                 altitude_m: 600000.0,
                 inclination_deg: 1.0f64.to_degrees(),
@@ -268,7 +376,7 @@ impl ScenarioSpec {
             initial: InitialSpec { krylov_angles_deg: [0.0; 3], rate_rel_orbital_rad_s: [0.0; 3] },
             simulation: SimulationSpec {
                 t_end_s: 300.0,
-                method: "rk4".into(),
+                method: Method::Rk4,
                 step_s: 0.001,
                 rtol: 1e-12,
                 atol: 1e-14,
@@ -279,46 +387,45 @@ impl ScenarioSpec {
                 accuracy_rel_threshold: default_accuracy(),
             },
             torque: TorqueSpec::default(),
+            output: OutputSpec::default(),
         }
     }
 
-    /// Parse from JSON text (the binding's exchange format).
+    /// Parse from JSON text (the binding's exchange format). A structural error (unknown key,
+    /// wrong type, unknown choice) names its key path.
     pub fn from_json(text: &str) -> Result<Self, CoreError> {
-        serde_json::from_str(text).map_err(|e| CoreError::Parse(e.to_string()))
+        let de = &mut serde_json::Deserializer::from_str(text);
+        serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner().to_string();
+            if path.is_empty() || path == "." {
+                CoreError::Parse(inner)
+            } else {
+                let key = schema_path_of(&path);
+                CoreError::config(path, "(as given)", inner, schema::allowed(&key))
+            }
+        })
     }
 
     /// As JSON text.
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).expect("scenario serialises")
+        serde_json::to_string_pretty(self).unwrap_or_else(|_| "{}".into())
     }
 
     /// The integration method.
     pub fn method(&self) -> Result<Method, CoreError> {
-        match self.simulation.method.as_str() {
-            "rk4" => Ok(Method::Rk4),
-            "dop853" => Ok(Method::Dop853),
-            m => Err(CoreError::config("simulation.method", format!("{m:?}"), "is unknown", "\"rk4\", \"dop853\"")),
-        }
-    }
-
-    /// The ramp shape.
-    pub fn ramp_shape(&self) -> Result<RampShape, CoreError> {
-        match self.deployment.ramp_shape.as_str() {
-            "septic" => Ok(RampShape::Septic),
-            "cycloidal" => Ok(RampShape::Cycloidal),
-            m => Err(CoreError::config(
-                "deployment.ramp_shape",
-                format!("{m:?}"),
-                "is unknown",
-                "\"septic\", \"cycloidal\"",
-            )),
-        }
+        Ok(self.simulation.method)
     }
 
     /// Number of output rows: `ceil(t_end/Δ) + 1`.
     pub fn n_output_rows(&self) -> u64 {
         let r = self.simulation.t_end_s / self.simulation.output_step_s;
-        ((r * (1.0 - GRID_SLACK)).ceil().max(1.0)) as u64 + 1
+        let n = (r * (1.0 - GRID_SLACK)).ceil().max(1.0);
+        if n >= 1.8e19 {
+            u64::MAX
+        } else {
+            n as u64 + 1
+        }
     }
 
     /// Output times `0, Δ, 2Δ, …, t_end` (the last interval may be shorter).
@@ -346,9 +453,60 @@ impl ScenarioSpec {
         Carrier { mass_kg: self.spacecraft.mass_kg, inertia_kgm2: self.spacecraft.inertia_kgm2.matrix() }
     }
 
-    /// The ring deployer, if any.
+    /// The body axis of `output.zenith_axis` as a unit vector in B.
+    pub fn zenith_axis_b(&self) -> Result<Vector3<f64>, CoreError> {
+        let a = self.output.zenith_axis.as_str();
+        let (sign, axis) = match a.as_bytes() {
+            [b'+', c] => (1.0, *c),
+            [b'-', c] => (-1.0, *c),
+            _ => (0.0, b'?'),
+        };
+        let v = match axis {
+            b'x' => Vector3::x(),
+            b'y' => Vector3::y(),
+            b'z' => Vector3::z(),
+            _ => {
+                return Err(CoreError::config(
+                    "output.zenith_axis",
+                    format!("{a:?}"),
+                    "is not a known choice",
+                    schema::allowed("output.zenith_axis"),
+                ))
+            }
+        };
+        Ok(v * sign)
+    }
+
+    /// The ring of the `[antenna]` shorthand, if any (built and checked).
     pub fn ring(&self) -> Result<Option<RingAntenna>, CoreError> {
         let Some(a) = &self.antenna else { return Ok(None) };
+        let d = self.deployment.as_ref().ok_or_else(|| {
+            CoreError::config("deployment", "(missing)", "is required with [antenna]", "a [deployment] table")
+        })?;
+        chk("antenna.tape_linear_density_kg_m", a.tape_linear_density_kg_m)?;
+        chk("antenna.tape_thickness_m", a.tape_thickness_m)?;
+        chk("antenna.tape_width_m", a.tape_width_m)?;
+        chk("antenna.ring_radius_m", a.ring_radius_m)?;
+        chk("antenna.drum_core_radius_m", a.drum_core_radius_m)?;
+        chk("antenna.drum_inertia_kgm2", a.drum_inertia_kgm2)?;
+        vec_bounded("antenna.drum_center_m", &a.drum_center_m, schema::MAX_LENGTH_M)?;
+        crate::bodyspec::check_thickness(
+            "antenna.tape_thickness_m",
+            "antenna.drum_core_radius_m",
+            a.tape_thickness_m,
+            a.drum_core_radius_m,
+        )?;
+        chk("deployment.start_s", d.start_s)?;
+        chk("deployment.duration_s", d.duration_s)?;
+        chk("deployment.ramp_s", d.ramp_s)?;
+        if !(d.ramp_s <= 0.5 * d.duration_s) {
+            return Err(CoreError::config(
+                "deployment.ramp_s",
+                fmt_val(d.ramp_s),
+                format!("exceeds half of deployment.duration_s ({})", fmt_val(d.duration_s)),
+                format!("0 < ramp_s <= {} s", fmt_val(0.5 * d.duration_s)),
+            ));
+        }
         let params = RingAntennaParams {
             tape_linear_density_kg_m: a.tape_linear_density_kg_m,
             tape_thickness_m: a.tape_thickness_m,
@@ -359,131 +517,205 @@ impl ScenarioSpec {
             drum_center_m: Vector3::from(a.drum_center_m),
         };
         let timing = DeploymentTiming {
-            start_s: self.deployment.start_s,
-            duration_s: self.deployment.duration_s,
-            ramp_s: self.deployment.ramp_s,
-            shape: self.ramp_shape()?,
+            start_s: d.start_s,
+            duration_s: d.duration_s,
+            ramp_s: d.ramp_s,
+            shape: d.ramp_shape,
         };
-        RingAntenna::new(params, timing).map(Some)
+        crate::bodyspec::build_ring(params, crate::bodyspec::deployment_law(&timing), "antenna.ring_radius_m").map(Some)
     }
 
-    /// Core-level validation: everything the engine needs to be finite and physical.
+    /// Every carried body: the `[antenna]` shorthand (named `antenna`) first, then `[[bodies]]`.
+    pub fn bodies(&self) -> Result<Bodies, CoreError> {
+        let mut items = vec![];
+        if let Some(r) = self.ring()? {
+            items.push(NamedBody { name: "antenna".into(), body: Body::Ring(r) });
+        } else if self.deployment.is_some() {
+            return Err(CoreError::config(
+                "deployment",
+                "(given)",
+                "has no effect without [antenna]",
+                "an [antenna] table with it, or [[bodies]] with their own [bodies.law]",
+            ));
+        }
+        for b in &self.bodies {
+            let nb = b.build(self.simulation.t_end_s, None)?;
+            if items.iter().any(|x: &NamedBody| x.name == nb.name) {
+                return Err(CoreError::config(
+                    format!("bodies.{}.name", nb.name),
+                    format!("{:?}", nb.name),
+                    if nb.name == "antenna" {
+                        "duplicates the body of the [antenna] table"
+                    } else {
+                        "duplicates another body's name"
+                    },
+                    "a name unique among the bodies",
+                ));
+            }
+            items.push(nb);
+        }
+        Ok(Bodies { items })
+    }
+
+    /// Core-level validation with the default row limit.
     pub fn validate(&self) -> Result<(), CoreError> {
+        self.check(DEFAULT_MAX_ROWS).map(|_| ())
+    }
+
+    /// Validate every rule (bounds from [`crate::schema`], cross-key rules, the bodies, the row
+    /// and step limits) and collect the warnings.
+    pub fn check(&self, max_rows: u64) -> Result<Checked, CoreError> {
         let sc = &self.spacecraft;
-        pos("spacecraft.mass_kg", sc.mass_kg)?;
-        let j = sc.inertia_kgm2.matrix();
-        finite("spacecraft.inertia_kgm2", j.as_slice())?;
-        if (j - j.transpose()).abs().max() > 1e-9 * j.abs().max() {
-            return Err(CoreError::config(
-                "spacecraft.inertia_kgm2",
-                format!("{:?}", sc.inertia_kgm2),
-                "is not symmetric",
-                "a symmetric tensor",
-            ));
-        }
-        let eig = SymmetricEigen::new(j).eigenvalues;
-        let (mut e0, mut e1, mut e2) = (eig[0], eig[1], eig[2]);
-        if e0 > e1 {
-            std::mem::swap(&mut e0, &mut e1)
-        }
-        if e1 > e2 {
-            std::mem::swap(&mut e1, &mut e2)
-        }
-        if e0 > e1 {
-            std::mem::swap(&mut e0, &mut e1)
-        }
-        if !(e0 > 0.0) || e2 > (e0 + e1) * (1.0 + 1e-12) {
-            return Err(CoreError::config(
-                "spacecraft.inertia_kgm2",
-                format!("{:?}", sc.inertia_kgm2),
-                "is not a physical inertia tensor",
-                "positive principal moments satisfying the triangle inequality",
-            ));
-        }
-        if let Some(a) = &self.antenna {
-            pos("antenna.tape_linear_density_kg_m", a.tape_linear_density_kg_m)?;
-            pos("antenna.tape_thickness_m", a.tape_thickness_m)?;
-            pos("antenna.tape_width_m", a.tape_width_m)?;
-            pos("antenna.ring_radius_m", a.ring_radius_m)?;
-            pos("antenna.drum_core_radius_m", a.drum_core_radius_m)?;
-            nonneg("antenna.drum_inertia_kgm2", a.drum_inertia_kgm2)?;
-            finite("antenna.drum_center_m", &a.drum_center_m)?;
-            if a.tape_thickness_m >= a.drum_core_radius_m {
-                return Err(CoreError::config(
-                    "antenna.tape_thickness_m",
-                    a.tape_thickness_m,
-                    "is not thin against the drum core",
-                    format!("< drum_core_radius_m = {}", a.drum_core_radius_m),
-                ));
+        chk("spacecraft.mass_kg", sc.mass_kg)?;
+        check_inertia("spacecraft.inertia_kgm2", "spacecraft.inertia_kgm2", &sc.inertia_kgm2, false)?;
+        for (key, v) in [("spacecraft.name", &sc.name), ("spacecraft.id", &sc.id)] {
+            if v.trim().is_empty() {
+                return Err(CoreError::config(key, format!("{v:?}"), "is empty", "a non-empty ASCII string"));
             }
-            let d = &self.deployment;
-            nonneg("deployment.start_s", d.start_s)?;
-            pos("deployment.duration_s", d.duration_s)?;
-            pos("deployment.ramp_s", d.ramp_s)?;
-            if d.ramp_s > 0.5 * d.duration_s {
+            if !v.chars().all(|c| c.is_ascii() && !c.is_ascii_control()) {
                 return Err(CoreError::config(
-                    "deployment.ramp_s",
-                    d.ramp_s,
-                    "is too long",
-                    format!("<= duration_s/2 = {}", 0.5 * d.duration_s),
-                ));
-            }
-            self.ramp_shape()?;
-            let ring = self.ring()?.expect("antenna present");
-            let r_outer = ring.kappa_m * ring.phi_a_rad;
-            if a.ring_radius_m <= r_outer {
-                return Err(CoreError::config(
-                    "antenna.ring_radius_m",
-                    a.ring_radius_m,
-                    "does not exceed the drum's outer winding radius",
-                    format!("> {r_outer} m"),
+                    key,
+                    format!("{v:?}"),
+                    "is not printable ASCII (the CCSDS AEM is ASCII)",
+                    "printable ASCII characters",
                 ));
             }
         }
         let o = &self.orbit;
-        pos("orbit.altitude_m", o.altitude_m)?;
-        finite("orbit.inclination_deg", &[o.inclination_deg])?;
-        finite("orbit.raan_deg", &[o.raan_deg])?;
-        finite("orbit.arg_latitude_deg", &[o.arg_latitude_deg])?;
-        finite("initial.krylov_angles_deg", &self.initial.krylov_angles_deg)?;
-        finite("initial.rate_rel_orbital_rad_s", &self.initial.rate_rel_orbital_rad_s)?;
-        finite("torque.constant_body_nm", &self.torque.constant_body_nm)?;
+        chk("orbit.altitude_m", o.altitude_m)?;
+        chk("orbit.inclination_deg", o.inclination_deg)?;
+        chk("orbit.raan_deg", o.raan_deg)?;
+        chk("orbit.arg_latitude_deg", o.arg_latitude_deg)?;
+        vec_finite("initial.krylov_angles_deg", &self.initial.krylov_angles_deg)?;
+        vec_finite("initial.rate_rel_orbital_rad_s", &self.initial.rate_rel_orbital_rad_s)?;
+        vec_finite("torque.constant_body_nm", &self.torque.constant_body_nm)?;
+        self.zenith_axis_b()?;
+        chk("output.capture_deg", self.output.capture_deg)?;
         let s = &self.simulation;
-        pos("simulation.t_end_s", s.t_end_s)?;
-        pos("simulation.step_s", s.step_s)?;
-        pos("simulation.output_step_s", s.output_step_s)?;
-        pos("simulation.rtol", s.rtol)?;
-        pos("simulation.atol", s.atol)?;
-        pos("simulation.max_step_s", s.max_step_s)?;
-        pos("simulation.accuracy_rel_threshold", s.accuracy_rel_threshold)?;
-        nonneg("simulation.norm_gain_per_s", s.norm_gain_per_s)?;
-        let method = self.method()?;
-        if s.step_s > s.output_step_s {
-            return Err(CoreError::config(
-                "simulation.step_s",
-                s.step_s,
-                "exceeds the output step",
-                format!("<= output_step_s = {}", s.output_step_s),
-            ));
-        }
-        if s.output_step_s > s.t_end_s {
+        chk("simulation.t_end_s", s.t_end_s)?;
+        chk("simulation.step_s", s.step_s)?;
+        chk("simulation.output_step_s", s.output_step_s)?;
+        chk("simulation.rtol", s.rtol)?;
+        chk("simulation.atol", s.atol)?;
+        chk("simulation.max_step_s", s.max_step_s)?;
+        chk("simulation.accuracy_rel_threshold", s.accuracy_rel_threshold)?;
+        chk("simulation.norm_gain_per_s", s.norm_gain_per_s)?;
+        if !(s.output_step_s <= s.t_end_s) {
             return Err(CoreError::config(
                 "simulation.output_step_s",
-                s.output_step_s,
-                "exceeds the run length",
-                format!("<= t_end_s = {}", s.t_end_s),
+                fmt_val(s.output_step_s),
+                format!("exceeds simulation.t_end_s ({})", fmt_val(s.t_end_s)),
+                format!("0 < output_step_s <= {} s", fmt_val(s.t_end_s)),
             ));
         }
-        if method == Method::Rk4 && s.norm_gain_per_s * s.step_s >= 2.0 {
+        if !(s.step_s <= s.output_step_s) {
+            return Err(CoreError::config(
+                "simulation.step_s",
+                fmt_val(s.step_s),
+                format!("exceeds simulation.output_step_s ({})", fmt_val(s.output_step_s)),
+                format!("0 < step_s <= {} s", fmt_val(s.output_step_s)),
+            ));
+        }
+        let floor = 1e-12 * s.t_end_s.max(1.0);
+        for (key, v) in [("simulation.step_s", s.step_s), ("simulation.max_step_s", s.max_step_s)] {
+            if v < floor {
+                return Err(CoreError::config(
+                    key,
+                    fmt_val(v),
+                    format!("is below 1e-12 x max(t_end_s, 1 s) = {} s, too small to advance time", fmt_val(floor)),
+                    format!(">= {} s", fmt_val(floor)),
+                ));
+            }
+        }
+        let method = s.method;
+        if method == Method::Rk4 && !(s.norm_gain_per_s * s.step_s < 2.0) {
             return Err(CoreError::config(
                 "simulation.norm_gain_per_s",
-                s.norm_gain_per_s,
-                "makes the RK4 norm correction unstable",
-                format!("< 2/step_s = {}", 2.0 / s.step_s),
+                fmt_val(s.norm_gain_per_s),
+                format!(
+                    "times simulation.step_s ({}) is {}, unstable for rk4",
+                    fmt_val(s.step_s),
+                    fmt_val(s.norm_gain_per_s * s.step_s)
+                ),
+                format!("0 <= norm_gain_per_s < {} 1/s (k*h < 2)", fmt_val(2.0 / s.step_s)),
             ));
         }
-        Ok(())
+        crate::orbit::check_epoch(&s.epoch_utc)?;
+        let rows = self.n_output_rows();
+        if rows > max_rows {
+            return Err(CoreError::config(
+                "simulation.output_step_s",
+                fmt_val(s.output_step_s),
+                format!(
+                    "gives {rows} output rows over t_end_s={} s, more than the limit of {max_rows} rows",
+                    fmt_val(s.t_end_s)
+                ),
+                format!("at most {max_rows} rows (raise the limit with --max-rows / max_rows=)"),
+            ));
+        }
+        if method == Method::Rk4 {
+            let steps = s.t_end_s / s.step_s;
+            if steps > MAX_RK4_STEPS {
+                return Err(CoreError::config(
+                    "simulation.step_s",
+                    fmt_val(s.step_s),
+                    format!(
+                        "gives {steps:.4e} RK4 steps over t_end_s={} s, more than the limit of {MAX_RK4_STEPS:.0e} steps",
+                        fmt_val(s.t_end_s)
+                    ),
+                    format!("step_s >= {:.3e} s, or method = \"dop853\"", s.t_end_s / MAX_RK4_STEPS),
+                ));
+            }
+        }
+        let bodies = self.bodies()?;
+        // The carrier plus every body must stay a physical rigid system at the start.
+        let mut warnings = vec![];
+        for nb in &bodies.items {
+            let (start, end) = nb.body.motion_span_s();
+            let key = if nb.name == "antenna" && self.antenna.is_some() {
+                "deployment".to_string()
+            } else {
+                format!("bodies.{}.law", nb.name)
+            };
+            if nb.body.law().is_some() {
+                if start >= s.t_end_s {
+                    warnings.push(format!(
+                        "{key}: starts at {} s, at or after simulation.t_end_s = {} s: the body never deploys",
+                        fmt_val(start),
+                        fmt_val(s.t_end_s)
+                    ));
+                } else if end > s.t_end_s * (1.0 + 1e-12) {
+                    warnings.push(format!(
+                        "{key}: ends at {} s, after simulation.t_end_s = {} s: the deployment is cut off",
+                        fmt_val(end),
+                        fmt_val(s.t_end_s)
+                    ));
+                }
+            }
+        }
+        Ok(Checked { warnings })
     }
+}
+
+/// The schema path of a message path (`bodies[2].law.shape` -> `bodies.*.law.shape`).
+fn schema_path_of(path: &str) -> String {
+    let mut out = String::new();
+    let mut chars = path.chars().peekable();
+    while let Some(c) = chars.next() {
+        if c == '[' {
+            for d in chars.by_ref() {
+                if d == ']' {
+                    break;
+                }
+            }
+            if out.ends_with("bodies") {
+                out.push_str(".*");
+            }
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }
 
 #[cfg(test)]

@@ -1,18 +1,24 @@
 //! Running one scenario: wiring the scenario to the dynamics, the integrator and the output
 //! table, and summarising the run.
 
-use crate::dynamics::{AttitudeDynamics, ConstantBodyTorque, STATE_DIM};
+use crate::dynamics::{AttitudeDynamics, TorqueTerm, STATE_DIM, STATE_DIM_IMPULSE};
 use crate::error::CoreError;
 use crate::integrate::dop853::{dop853, Dop853Options};
 use crate::integrate::rk4::rk4;
-use crate::integrate::{SolveError, SolveStats};
-use crate::mass::{MassPropsProvider, NoBodies};
-use crate::math::{krylov_to_quat, quat_norm2, quat_normalized, quat_to_krylov, unwrap_angle};
+use crate::integrate::{OdeSystem, SolveError, SolveStats};
+use crate::mass::bodies::Bodies;
+use crate::mass::{CarriedBody, MassPropsProvider};
+use crate::math::{dcm_from_quat, krylov_to_quat, quat_norm2, quat_normalized, quat_to_krylov, unwrap_angle};
 use crate::scenario::{Method, ScenarioSpec};
-use nalgebra::Vector3;
+use crate::torque::{gravity_gradient_b, jacobi_integral, zenith_angle_deg};
+use nalgebra::{Matrix3, Vector3};
+use serde_json::{json, Value};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
-/// Column names of the output table (the `timeseries.csv` contract).
+/// The first 27 column names of the output table (the 0.1 `timeseries.csv` contract; a run
+/// appends more, listed in [`RunOutput::columns`]).
 pub const COLUMNS: [&str; 27] = [
     "t_s",
     "q0",
@@ -42,15 +48,21 @@ pub const COLUMNS: [&str; 27] = [
     "KNz_kgm2_s",
     "dKN_kgm2_s",
 ];
-/// Number of output columns.
+/// Number of base output columns.
 pub const N_COLUMNS: usize = COLUMNS.len();
+
+/// Columns appended after the 27 base columns on every run: the position of the system centre
+/// of mass C relative to C1 in B [m].
+pub const CM_COLUMNS: [&str; 3] = ["rCx_m", "rCy_m", "rCz_m"];
+/// Columns appended when the gravity-gradient torque is on.
+pub const GG_COLUMNS: [&str; 5] = ["Tgx_nm", "Tgy_nm", "Tgz_nm", "jacobi_j", "zenith_angle_deg"];
 
 /// Outcome class of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RunStatus {
-    /// Completed; momentum error within the threshold.
+    /// Completed; momentum balance (and Jacobi integral) within the threshold.
     Ok,
-    /// Completed, but the momentum error exceeded `accuracy_rel_threshold`.
+    /// Completed, but an accuracy check exceeded `accuracy_rel_threshold`.
     Inaccurate,
     /// Stopped early; rows up to the failure are kept.
     Failed,
@@ -80,6 +92,46 @@ pub struct FinalState {
     pub omega_rad_s: [f64; 3],
 }
 
+/// What one carried body did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BodySummary {
+    /// Name.
+    pub name: String,
+    /// Kind.
+    pub kind: &'static str,
+    /// Mass [kg].
+    pub mass_kg: f64,
+    /// Column suffix of the natural coordinate (with its unit), if any.
+    pub coordinate: Option<&'static str>,
+    /// Progress at the last output row.
+    pub final_progress: f64,
+    /// Natural coordinate at the last output row.
+    pub final_coordinate: f64,
+    /// max |K_r^{C1}| of this body alone over the output rows [kg m²/s].
+    pub peak_kr_kgm2_s: f64,
+    /// max |rate| of the natural coordinate (unit/s), sampled densely over the programme.
+    pub peak_rate: f64,
+    /// max |acceleration| of the natural coordinate (unit/s²).
+    pub peak_accel: f64,
+    /// Start and end of the programme [s].
+    pub span_s: (f64, f64),
+    /// The programme started and finished within the run.
+    pub deployment_complete: bool,
+}
+
+/// Where the zenith axis went over the last orbit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Libration {
+    /// Largest zenith angle over the last orbit [deg].
+    pub max_zenith_angle_deg: f64,
+    /// Smallest zenith angle over the last orbit [deg].
+    pub min_zenith_angle_deg: f64,
+    /// "captured" | "inverted" | "tumbling".
+    pub state: &'static str,
+    /// Start of the window [s] (the last orbit, or the whole run when shorter).
+    pub window_start_s: f64,
+}
+
 /// Summary of one run (the engine's part of `summary.json`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Summary {
@@ -97,7 +149,8 @@ pub struct Summary {
     pub props_evals: u64,
     /// Wall time of the integration itself [s].
     pub engine_wall_s: f64,
-    /// max |KN(t) − KN(0)| [kg m²/s].
+    /// max |K_N(t) − K_N(0) − ∫₀ᵗ m_N dt| [kg m²/s] (the momentum balance; without torques the
+    /// drift of K_N).
     pub max_dkn_kgm2_s: f64,
     /// max |K_r^C| [kg m²/s].
     pub max_kr_kgm2_s: f64,
@@ -107,12 +160,102 @@ pub struct Summary {
     pub max_quat_norm_err: f64,
     /// KN(0) [kg m²/s].
     pub kn0_kgm2_s: [f64; 3],
+    /// ∫ m_N dt over the run [kg m²/s].
+    pub impulse_n_kgm2_s: [f64; 3],
     /// Final minus initial unwrapped Krylov angles [deg].
     pub turn_deg: [f64; 3],
     /// Last output row.
     pub final_state: FinalState,
     /// Rows produced.
     pub n_rows: u64,
+    /// Every body's programme started and ended within the run.
+    pub deployment_complete: bool,
+    /// Per carried body.
+    pub bodies: Vec<BodySummary>,
+    /// max |gravity-gradient torque| [N m] (gravity gradient on).
+    pub max_gg_torque_nm: Option<f64>,
+    /// max |J − J0| / scale of the Jacobi integral over the fixed-geometry part of the run
+    /// (gravity gradient on, no other torque, geometry fixed for some of the run).
+    pub jacobi_rel_drift: Option<f64>,
+    /// The libration block (gravity gradient on).
+    pub libration: Option<Libration>,
+    /// Warnings (one line each, `key.path: what`).
+    pub warnings: Vec<String>,
+}
+
+fn opt(v: Option<f64>) -> Value {
+    v.map(|x| json!(x)).unwrap_or(Value::Null)
+}
+
+impl Summary {
+    /// The summary as the JSON object of `summary.json` (the one definition of its schema;
+    /// the binding hands it to Python as is).
+    pub fn to_json(&self) -> Value {
+        let f = &self.final_state;
+        let bodies: serde_json::Map<String, Value> = self
+            .bodies
+            .iter()
+            .map(|b| {
+                (
+                    b.name.clone(),
+                    json!({
+                        "kind": b.kind,
+                        "mass_kg": b.mass_kg,
+                        "coordinate": b.coordinate,
+                        "final_progress": b.final_progress,
+                        "final_coordinate": b.final_coordinate,
+                        "peak_Kr_kgm2_s": b.peak_kr_kgm2_s,
+                        "peak_rate": b.peak_rate,
+                        "peak_accel": b.peak_accel,
+                        "start_s": b.span_s.0,
+                        "end_s": b.span_s.1,
+                        "deployment_complete": b.deployment_complete,
+                    }),
+                )
+            })
+            .collect();
+        let mut v = json!({
+            "status": self.status.as_str(),
+            "message": self.message,
+            "t_fail_s": opt(self.t_fail_s),
+            "method": self.method.as_str(),
+            "steps": self.stats.steps,
+            "rhs_evals": self.stats.rhs_evals,
+            "rejected_steps": self.stats.rejected,
+            "mass_props_evals": self.props_evals,
+            "engine_wall_s": self.engine_wall_s,
+            "max_dKN_kgm2_s": self.max_dkn_kgm2_s,
+            "max_Kr_kgm2_s": self.max_kr_kgm2_s,
+            "max_omega_rad_s": self.max_omega_rad_s,
+            "max_quat_norm_err": self.max_quat_norm_err,
+            "KN0_kgm2_s": self.kn0_kgm2_s,
+            "impulse_N_kgm2_s": self.impulse_n_kgm2_s,
+            "turn_deg": self.turn_deg,
+            "n_rows": self.n_rows,
+            "final": {"t_s": f.t_s, "q": f.q, "krylov_deg": f.krylov_deg, "omega_rad_s": f.omega_rad_s},
+            "deployment_complete": self.deployment_complete,
+            "bodies": bodies,
+            "warnings": self.warnings,
+        });
+        if let Some(o) = v.as_object_mut() {
+            if let Some(g) = self.max_gg_torque_nm {
+                o.insert("max_gg_torque_nm".into(), json!(g));
+                o.insert("jacobi_rel_drift".into(), opt(self.jacobi_rel_drift));
+            }
+            if let Some(l) = &self.libration {
+                o.insert(
+                    "libration".into(),
+                    json!({
+                        "max_zenith_angle_deg": l.max_zenith_angle_deg,
+                        "min_zenith_angle_deg": l.min_zenith_angle_deg,
+                        "state": l.state,
+                        "window_start_s": l.window_start_s,
+                    }),
+                );
+            }
+        }
+        v
+    }
 }
 
 /// Result of one run: the summary and (optionally) the output table, row-major.
@@ -120,31 +263,85 @@ pub struct Summary {
 pub struct RunOutput {
     /// Summary.
     pub summary: Summary,
-    /// `n_rows × N_COLUMNS` values, row-major (empty when rows were not kept).
+    /// Column names, in order (the 27 base columns first).
+    pub columns: Vec<String>,
+    /// `n_rows × columns.len()` values, row-major (empty when rows were not kept).
     pub data: Vec<f64>,
 }
 
+/// How to run.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Keep the output rows (else only the summary).
+    pub keep_rows: bool,
+    /// Limit on the number of output rows.
+    pub max_rows: u64,
+    /// Set to stop the run from another thread (the run then returns `CoreError::Cancelled`).
+    pub cancel: Option<Arc<AtomicBool>>,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions { keep_rows: true, max_rows: crate::scenario::DEFAULT_MAX_ROWS, cancel: None }
+    }
+}
+
+/// The Jacobi integral ([`jacobi_integral`]) and its scale, the sum of its terms' magnitudes
+/// (the reference for its relative drift).
+fn jacobi(q: &[f64; 4], w: &Vector3<f64>, theta: &Matrix3<f64>, kr: &Vector3<f64>, rate: f64) -> (f64, f64) {
+    let r = dcm_from_quat(q);
+    let y = Vector3::new(r[(1, 0)], r[(1, 1)], r[(1, 2)]);
+    let z = Vector3::new(r[(2, 0)], r[(2, 1)], r[(2, 2)]);
+    let wr = w - rate * y;
+    let scale = (0.5 * wr.dot(&(theta * wr))).abs()
+        + (1.5 * rate * rate * z.dot(&(theta * z))).abs()
+        + (0.5 * rate * rate * y.dot(&(theta * y))).abs()
+        + (rate * y.dot(kr)).abs();
+    (jacobi_integral(q, w, theta, kr, rate), scale)
+}
+
 /// Streaming observer of the output rows: computes the derived columns and the summary.
-struct Observer<P: MassPropsProvider + Clone> {
-    model: AttitudeDynamics<P>,
+struct Observer {
+    model: AttitudeDynamics<Bodies>,
     keep_rows: bool,
+    n_columns: usize,
     data: Vec<f64>,
+    row: Vec<f64>,
     prev_angles: Option<[f64; 3]>,
     initial_angles: [f64; 3],
     kn0: Option<Vector3<f64>>,
     max_dkn: f64,
+    max_kn: f64,
+    max_imp: f64,
     max_kr: f64,
     max_w: f64,
     max_qn: f64,
     last: FinalState,
+    last_impulse: Vector3<f64>,
     n_rows: u64,
+    body_peak_kr: Vec<f64>,
+    gg: Option<f64>,
+    zenith_axis: Vector3<f64>,
+    max_gg: f64,
+    jacobi_from_s: f64,
+    jacobi0: Option<f64>,
+    jacobi_scale: f64,
+    max_dj: f64,
+    zenith: Vec<(f64, f64)>,
+    cancel: Option<Arc<AtomicBool>>,
 }
 
-impl<P: MassPropsProvider + Clone> Observer<P> {
-    fn observe(&mut self, t: f64, y: &[f64; STATE_DIM]) -> Result<(), CoreError> {
+impl Observer {
+    fn observe(&mut self, t: f64, y: &[f64]) -> Result<(), CoreError> {
+        if let Some(c) = &self.cancel {
+            if c.load(Ordering::Relaxed) {
+                return Err(CoreError::Cancelled);
+            }
+        }
         let props = self.model.system_props(t)?;
         let q = [y[0], y[1], y[2], y[3]];
-        let raw = quat_to_krylov(&quat_normalized(&q));
+        let qn = quat_normalized(&q);
+        let raw = quat_to_krylov(&qn);
         let ang = match self.prev_angles {
             None => {
                 self.initial_angles = raw;
@@ -154,128 +351,191 @@ impl<P: MassPropsProvider + Clone> Observer<P> {
         };
         self.prev_angles = Some(ang);
         let kn = self.model.angular_momentum_n(t, y, &props);
+        let impulse = if y.len() >= STATE_DIM_IMPULSE { Vector3::new(y[7], y[8], y[9]) } else { Vector3::zeros() };
         let kn0 = *self.kn0.get_or_insert(kn);
-        let dkn = (kn - kn0).norm();
+        let dkn = if y.len() >= STATE_DIM_IMPULSE { (kn - kn0 - impulse).norm() } else { (kn - kn0).norm() };
         let kr = props.kr_kgm2_s;
         let w = Vector3::new(y[4], y[5], y[6]);
         self.max_dkn = self.max_dkn.max(dkn);
+        self.max_kn = self.max_kn.max(kn.norm());
+        self.max_imp = self.max_imp.max(impulse.norm());
         self.max_kr = self.max_kr.max(kr.norm());
         self.max_w = self.max_w.max(w.norm());
         self.max_qn = self.max_qn.max((quat_norm2(&q).sqrt() - 1.0).abs());
+        self.last_impulse = impulse;
+        for (i, b) in self.model.bodies.items.iter().enumerate() {
+            let h = b.body.mass_props(t).h_rel_kgm2_s.norm();
+            self.body_peak_kr[i] = self.body_peak_kr[i].max(h);
+        }
         let deg = ang.map(f64::to_degrees);
         self.last = FinalState { t_s: t, q, krylov_deg: deg, omega_rad_s: [w.x, w.y, w.z] };
         self.n_rows += 1;
+        let mut gg_vals = None;
+        if let Some(rate) = self.gg {
+            let tg = gravity_gradient_b(&qn, &props.theta_kgm2, rate);
+            self.max_gg = self.max_gg.max(tg.norm());
+            let (j, scale) = jacobi(&qn, &w, &props.theta_kgm2, &props.kr_kgm2_s, rate);
+            if t >= self.jacobi_from_s {
+                let j0 = *self.jacobi0.get_or_insert(j);
+                self.jacobi_scale = self.jacobi_scale.max(scale);
+                self.max_dj = self.max_dj.max((j - j0).abs());
+            }
+            let za = zenith_angle_deg(&qn, self.zenith_axis);
+            self.zenith.push((t, za));
+            gg_vals = Some((tg, j, za));
+        }
         if self.keep_rows {
             let ds = self.model.bodies.deployment_state(t);
             let th = props.theta_kgm2;
-            let row: [f64; N_COLUMNS] = [
-                t,
-                q[0],
-                q[1],
-                q[2],
-                q[3],
-                deg[0],
-                deg[1],
-                deg[2],
-                w.x,
-                w.y,
-                w.z,
-                ds.psi_rad,
-                ds.s_m,
-                ds.rk_m,
-                th[(0, 0)],
-                th[(1, 1)],
-                th[(2, 2)],
-                th[(0, 1)],
-                th[(0, 2)],
-                th[(1, 2)],
-                kr.x,
-                kr.y,
-                kr.z,
-                kn.x,
-                kn.y,
-                kn.z,
-                dkn,
-            ];
-            self.data.extend_from_slice(&row);
+            let rc = props.r_c_m;
+            self.row.clear();
+            self.row.extend_from_slice(&[
+                t, q[0], q[1], q[2], q[3], deg[0], deg[1], deg[2], w.x, w.y, w.z, ds.psi_rad, ds.s_m, ds.rk_m,
+                th[(0, 0)], th[(1, 1)], th[(2, 2)], th[(0, 1)], th[(0, 2)], th[(1, 2)], kr.x, kr.y, kr.z, kn.x,
+                kn.y, kn.z, dkn, rc.x, rc.y, rc.z,
+            ]);
+            for b in &self.model.bodies.items {
+                self.row.push(b.body.progress(t));
+                if b.body.coordinate_name().is_some() {
+                    self.row.push(b.body.coordinate(t).v);
+                }
+                b.body.extra_values(t, &mut self.row);
+            }
+            if let Some((tg, j, za)) = gg_vals {
+                self.row.extend_from_slice(&[tg.x, tg.y, tg.z, j, za]);
+            }
+            debug_assert_eq!(self.row.len(), self.n_columns);
+            self.data.extend_from_slice(&self.row);
         }
         Ok(())
     }
 }
 
+/// Largest |rate| and |acceleration| of a body's natural coordinate, sampled at 4001 points over
+/// its programme plus the law's breakpoints (independent of the output step).
+fn coordinate_peaks(b: &crate::mass::bodies::Body) -> (f64, f64) {
+    let (t0, t1) = b.motion_span_s();
+    if b.coordinate_name().is_none() || !(t1 > t0) {
+        return (0.0, 0.0);
+    }
+    let mut times: Vec<f64> = (0..=4000).map(|k| t0 + (t1 - t0) * k as f64 / 4000.0).collect();
+    times.extend(b.breakpoints_s());
+    let (mut r, mut a) = (0.0f64, 0.0f64);
+    for t in times {
+        for tt in [t, t - 1e-9 * t1.abs().max(1.0), t + 1e-9 * t1.abs().max(1.0)] {
+            let j = b.coordinate(tt);
+            r = r.max(j.d.abs());
+            a = a.max(j.dd.abs());
+        }
+    }
+    (r, a)
+}
+
 /// Run a validated scenario. `Err` only for invalid scenarios; numerical failures are reported
 /// in the summary with the rows computed so far.
 pub fn run(spec: &ScenarioSpec, keep_rows: bool) -> Result<RunOutput, CoreError> {
-    spec.validate()?;
-    match spec.ring()? {
-        Some(ring) => run_with(spec, ring, keep_rows),
-        None => run_with(spec, NoBodies, keep_rows),
-    }
+    run_opts(spec, &RunOptions { keep_rows, ..RunOptions::default() })
 }
 
-/// Run a validated scenario with custom carried bodies in place of the scenario's antenna
-/// (studies, variants, new deployable kinds); `spec` supplies everything else.
-pub fn run_with<P: MassPropsProvider + Clone + 'static>(
+/// Run a scenario with options. `Err` for an invalid scenario or a cancelled run.
+pub fn run_opts(spec: &ScenarioSpec, opts: &RunOptions) -> Result<RunOutput, CoreError> {
+    let checked = spec.check(opts.max_rows)?;
+    let bodies = spec.bodies()?;
+    run_with(spec, bodies, opts, checked.warnings)
+}
+
+fn torque_terms(spec: &ScenarioSpec) -> Vec<TorqueTerm> {
+    let mut v = vec![];
+    let tq = Vector3::from(spec.torque.constant_body_nm);
+    if tq != Vector3::zeros() {
+        v.push(TorqueTerm::ConstantBody(tq));
+    }
+    if spec.torque.gravity_gradient {
+        v.push(TorqueTerm::GravityGradient { rate_rad_s: spec.orbit().rate_rad_s });
+    }
+    v
+}
+
+/// Run a validated scenario with the given carried bodies in place of the scenario's (studies,
+/// variants); `spec` supplies everything else.
+pub fn run_with(
     spec: &ScenarioSpec,
-    bodies: P,
-    keep_rows: bool,
+    bodies: Bodies,
+    opts: &RunOptions,
+    mut warnings: Vec<String>,
 ) -> Result<RunOutput, CoreError> {
     let method = spec.method()?;
     let orbit = spec.orbit();
     let s = &spec.simulation;
+    let torques = torque_terms(spec);
+    let with_impulse = !torques.is_empty();
     let mut sys = AttitudeDynamics::new(spec.carrier(), bodies.clone(), orbit, s.norm_gain_per_s);
-    let tq = Vector3::from(spec.torque.constant_body_nm);
-    if tq != Vector3::zeros() {
-        sys.torque = Some(Box::new(ConstantBodyTorque(tq)));
-    }
+    sys.torques = torques;
+    sys.cancel = opts.cancel.clone();
     let a = spec.initial.krylov_angles_deg.map(f64::to_radians);
     let y0 = sys.initial_state(krylov_to_quat(a[0], a[1], a[2]), Vector3::from(spec.initial.rate_rel_orbital_rad_s));
     let times = spec.output_times();
+    let gg = if spec.torque.gravity_gradient { Some(orbit.rate_rad_s) } else { None };
+    let mut columns: Vec<String> = COLUMNS.iter().map(|c| c.to_string()).collect();
+    columns.extend(CM_COLUMNS.iter().map(|c| c.to_string()));
+    columns.extend(bodies.columns());
+    if gg.is_some() {
+        columns.extend(GG_COLUMNS.iter().map(|c| c.to_string()));
+    }
+    let n_columns = columns.len();
+    let n_bodies = bodies.items.len();
+    let static_after = bodies.static_after_s();
+    // The Jacobi integral holds only for fixed geometry under gravity gradient alone.
+    let jacobi_from_s =
+        if gg.is_some() && spec.torque.constant_body_nm == [0.0; 3] { static_after.max(0.0) } else { f64::INFINITY };
     let mut obs = Observer {
         model: AttitudeDynamics::new(spec.carrier(), bodies, orbit, s.norm_gain_per_s),
-        keep_rows,
-        data: Vec::with_capacity(if keep_rows { times.len() * N_COLUMNS } else { 0 }),
+        keep_rows: opts.keep_rows,
+        n_columns,
+        data: Vec::with_capacity(if opts.keep_rows { times.len() * n_columns } else { 0 }),
+        row: Vec::with_capacity(n_columns),
         prev_angles: None,
         initial_angles: [0.0; 3],
         kn0: None,
         max_dkn: 0.0,
+        max_kn: 0.0,
+        max_imp: 0.0,
         max_kr: 0.0,
         max_w: 0.0,
         max_qn: 0.0,
         last: FinalState::default(),
+        last_impulse: Vector3::zeros(),
         n_rows: 0,
+        body_peak_kr: vec![0.0; n_bodies],
+        gg,
+        zenith_axis: spec.zenith_axis_b()?,
+        max_gg: 0.0,
+        jacobi_from_s,
+        jacobi0: None,
+        jacobi_scale: 0.0,
+        max_dj: 0.0,
+        zenith: vec![],
+        cancel: opts.cancel.clone(),
     };
     let t_end = s.t_end_s;
     let breakpoints: Vec<f64> = sys.bodies.breakpoints_s().into_iter().filter(|&b| b > 0.0 && b < t_end).collect();
     let start = Instant::now();
-    let result = match method {
-        Method::Rk4 => rk4(&mut sys, y0, s.step_s, &times, |t, y| obs.observe(t, y)),
-        Method::Dop853 => {
-            let opts = Dop853Options {
-                rtol: s.rtol,
-                atol: s.atol,
-                h_init: s.step_s,
-                h_max: s.max_step_s,
-                h_min: 1e-12 * t_end.max(1.0),
-                max_steps: 100_000_000,
-            };
-            dop853(&mut sys, y0, &times, &breakpoints, &opts, |t, y| obs.observe(t, y))
-        }
+    let result = if with_impulse {
+        let mut y = [0.0; STATE_DIM_IMPULSE];
+        y[..STATE_DIM].copy_from_slice(&y0);
+        integrate::<STATE_DIM_IMPULSE>(&mut sys, y, method, s, &times, &breakpoints, &mut obs)
+    } else {
+        integrate::<STATE_DIM>(&mut sys, y0, method, s, &times, &breakpoints, &mut obs)
     };
     let engine_wall_s = start.elapsed().as_secs_f64();
-    let (stats, status, message, t_fail) = match result {
-        Ok(st) => {
-            let scale = obs.max_kr.max(obs.kn0.map(|k| k.norm()).unwrap_or(0.0)).max(1e-300);
-            if obs.max_dkn > s.accuracy_rel_threshold * scale {
-                let msg = format!(
-                    "max dKN = {:.3e} kg m^2/s exceeds accuracy_rel_threshold {:e} x {:.3e} kg m^2/s",
-                    obs.max_dkn, s.accuracy_rel_threshold, scale
-                );
-                (st, RunStatus::Inaccurate, Some(msg), None)
-            } else {
-                (st, RunStatus::Ok, None, None)
-            }
+    if let Err(e) = &result {
+        if is_cancel(e) {
+            return Err(CoreError::Cancelled);
         }
+    }
+    let kn0 = obs.kn0.unwrap_or_else(Vector3::zeros);
+    let (stats, mut status, mut message, t_fail) = match result {
+        Ok(st) => (st, RunStatus::Ok, None, None),
         Err(e) => {
             let t = match &e {
                 SolveError::Rhs { t, .. }
@@ -288,8 +548,100 @@ pub fn run_with<P: MassPropsProvider + Clone + 'static>(
             (SolveStats::default(), RunStatus::Failed, Some(e.to_string()), t)
         }
     };
+    let jacobi_rel = obs.jacobi0.map(|_| obs.max_dj / obs.jacobi_scale.max(1e-300));
+    if status == RunStatus::Ok {
+        let scale = obs.max_kr.max(kn0.norm()).max(obs.max_kn).max(obs.max_imp).max(1e-300);
+        let mut msgs = vec![];
+        if obs.max_dkn > s.accuracy_rel_threshold * scale {
+            msgs.push(format!(
+                "max dKN (momentum balance) = {:.3e} kg m^2/s exceeds accuracy_rel_threshold {:e} x {:.3e} kg m^2/s",
+                obs.max_dkn, s.accuracy_rel_threshold, scale
+            ));
+        }
+        if let Some(j) = jacobi_rel {
+            if j > s.accuracy_rel_threshold {
+                msgs.push(format!(
+                    "Jacobi integral drift {j:.3e} (relative) exceeds accuracy_rel_threshold {:e}",
+                    s.accuracy_rel_threshold
+                ));
+            }
+        }
+        if !msgs.is_empty() {
+            status = RunStatus::Inaccurate;
+            message = Some(msgs.join("; "));
+        }
+    }
     let turn = [0, 1, 2].map(|i| obs.last.krylov_deg[i] - obs.initial_angles[i].to_degrees());
-    let kn0 = obs.kn0.unwrap_or_else(Vector3::zeros);
+    // Per-body summaries.
+    let t_last = obs.last.t_s;
+    let mut bodies_out = vec![];
+    let mut all_complete = true;
+    let mut min_ramp = f64::INFINITY;
+    for (i, b) in obs.model.bodies.items.iter().enumerate() {
+        let (t0, t1) = b.body.motion_span_s();
+        let complete = b.body.law().is_none() || (t1 <= t_end * (1.0 + 1e-12) && t0 < t_end);
+        all_complete &= complete;
+        if let Some(crate::mass::law::Law::Ramp(r)) = b.body.law() {
+            min_ramp = min_ramp.min(r.ramp_s);
+        }
+        let (peak_rate, peak_accel) = coordinate_peaks(&b.body);
+        bodies_out.push(BodySummary {
+            name: b.name.clone(),
+            kind: b.body.kind(),
+            mass_kg: b.body.mass_props(0.0).mass_kg,
+            coordinate: b.body.coordinate_name(),
+            final_progress: b.body.progress(t_last),
+            final_coordinate: b.body.coordinate(t_last).v,
+            peak_kr_kgm2_s: obs.body_peak_kr[i],
+            peak_rate,
+            peak_accel,
+            span_s: (t0, t1),
+            deployment_complete: complete,
+        });
+    }
+    // RK4 resolution: warn when a step covers more than 0.01 rad of the fastest rotation seen,
+    // or more than 1/100 of the shortest ramp of a programme.
+    if method == Method::Rk4 && status != RunStatus::Failed {
+        let h = s.step_s;
+        let fastest = obs.max_w.max(orbit.rate_rad_s);
+        if h * fastest > 0.01 {
+            warnings.push(format!(
+                "simulation.step_s: {h} s covers {:.3} rad of the fastest rotation ({fastest:.4e} rad/s); RK4 needs <= 0.01 rad per step for a trustworthy result: use step_s <= {:.3e} s or method = \"dop853\"",
+                h * fastest,
+                0.01 / fastest
+            ));
+        }
+        if h > min_ramp / 100.0 {
+            warnings.push(format!(
+                "simulation.step_s: {h} s is coarser than 1/100 of the shortest programme ramp ({min_ramp} s); use step_s <= {:.3e} s",
+                min_ramp / 100.0
+            ));
+        }
+    }
+    let libration = if gg.is_some() && !obs.zenith.is_empty() {
+        let period = std::f64::consts::TAU / orbit.rate_rad_s;
+        let from = (t_last - period).max(0.0);
+        let win: Vec<f64> = obs.zenith.iter().filter(|(t, _)| *t >= from).map(|(_, z)| *z).collect();
+        let mx = win.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let mn = win.iter().copied().fold(f64::INFINITY, f64::min);
+        let cap = spec.output.capture_deg;
+        let state = if mx < cap {
+            "captured"
+        } else if mn > 180.0 - cap {
+            "inverted"
+        } else {
+            "tumbling"
+        };
+        if t_last < period {
+            warnings.push(format!(
+                "simulation.t_end_s: {t_last} s is shorter than one orbit ({period:.1} s): libration is judged over the whole run"
+            ));
+        }
+        Some(Libration { max_zenith_angle_deg: mx, min_zenith_angle_deg: mn, state, window_start_s: from })
+    } else {
+        None
+    };
+    let imp = obs.last_impulse;
     Ok(RunOutput {
         summary: Summary {
             status,
@@ -304,12 +656,56 @@ pub fn run_with<P: MassPropsProvider + Clone + 'static>(
             max_omega_rad_s: obs.max_w,
             max_quat_norm_err: obs.max_qn,
             kn0_kgm2_s: [kn0.x, kn0.y, kn0.z],
+            impulse_n_kgm2_s: [imp.x, imp.y, imp.z],
             turn_deg: turn,
             final_state: obs.last,
             n_rows: obs.n_rows,
+            deployment_complete: all_complete,
+            bodies: bodies_out,
+            max_gg_torque_nm: gg.map(|_| obs.max_gg),
+            jacobi_rel_drift: if gg.is_some() { jacobi_rel } else { None },
+            libration,
+            warnings,
         },
+        columns,
         data: obs.data,
     })
+}
+
+fn is_cancel(e: &SolveError<CoreError>) -> bool {
+    matches!(
+        e,
+        SolveError::Rhs { source: CoreError::Cancelled, .. } | SolveError::Output { source: CoreError::Cancelled, .. }
+    )
+}
+
+fn integrate<const N: usize>(
+    sys: &mut AttitudeDynamics<Bodies>,
+    y0: [f64; N],
+    method: Method,
+    s: &crate::scenario::SimulationSpec,
+    times: &[f64],
+    breakpoints: &[f64],
+    obs: &mut Observer,
+) -> Result<SolveStats, SolveError<CoreError>>
+where
+    AttitudeDynamics<Bodies>: OdeSystem<N, Error = CoreError>,
+{
+    match method {
+        Method::Rk4 => rk4(sys, y0, s.step_s, times, |t, y| obs.observe(t, y)),
+        Method::Dop853 => {
+            let opts = Dop853Options {
+                rtol: s.rtol,
+                atol: s.atol,
+                h_init: s.step_s,
+                h_max: s.max_step_s,
+                h_min: 1e-12 * s.t_end_s.max(1.0),
+                max_steps: 100_000_000,
+                n_err: STATE_DIM,
+            };
+            dop853(sys, y0, times, breakpoints, &opts, |t, y| obs.observe(t, y))
+        }
+    }
 }
 
 /// Run many scenarios in parallel on `threads` worker threads (0 = all cores). Each entry is
@@ -320,12 +716,27 @@ pub fn run_batch(
     threads: usize,
     keep_rows: bool,
 ) -> Vec<Result<RunOutput, CoreError>> {
+    run_batch_opts(specs, threads, &RunOptions { keep_rows, ..RunOptions::default() })
+}
+
+/// [`run_batch`] with options (a cancel flag stops every run; cancelled runs give
+/// `Err(CoreError::Cancelled)`).
+pub fn run_batch_opts(
+    specs: &[Result<ScenarioSpec, CoreError>],
+    threads: usize,
+    opts: &RunOptions,
+) -> Vec<Result<RunOutput, CoreError>> {
     use rayon::prelude::*;
     let job = || {
         specs
             .par_iter()
             .map(|s| match s {
-                Ok(spec) => run(spec, keep_rows),
+                Ok(spec) => {
+                    if opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed)) {
+                        return Err(CoreError::Cancelled);
+                    }
+                    run_opts(spec, opts)
+                }
                 Err(e) => Err(e.clone()),
             })
             .collect()

@@ -1,11 +1,59 @@
 //! Self-consistency on the paper scenario (`regress_*`: these check the integrators against each
 //! other and the momentum invariant; the model's independent evidence is in tests/validation).
+use deploydyn_core::mass::bodies::{Bodies, Body, CustomBody, NamedBody};
+use deploydyn_core::mass::law::Law;
+use deploydyn_core::mass::{CarriedBody, MassProps, MassPropsProvider};
+use deploydyn_core::scenario::Method;
+use deploydyn_core::sim::{run_with, RunOptions};
 use deploydyn_core::{run, RunStatus, ScenarioSpec};
+use std::sync::Arc;
 
-fn paper(method: &str) -> deploydyn_core::Summary {
+fn method(m: &str) -> Method {
+    if m == "rk4" {
+        Method::Rk4
+    } else {
+        Method::Dop853
+    }
+}
+
+fn paper(m: &str) -> deploydyn_core::Summary {
     let mut s = ScenarioSpec::paper();
-    s.simulation.method = method.into();
+    s.simulation.method = method(m);
     run(&s, false).unwrap().summary
+}
+
+/// A test provider as a carried body of kind "test".
+struct Plain<P>(P);
+impl<P: MassPropsProvider> MassPropsProvider for Plain<P> {
+    fn mass_props(&self, t: f64) -> MassProps {
+        self.0.mass_props(t)
+    }
+    fn is_static(&self) -> bool {
+        self.0.is_static()
+    }
+}
+impl<P: MassPropsProvider> CarriedBody for Plain<P> {
+    fn kind(&self) -> &'static str {
+        "test"
+    }
+    fn law(&self) -> Option<&Law> {
+        None
+    }
+    fn progress(&self, _t: f64) -> f64 {
+        0.0
+    }
+    fn coordinate_name(&self) -> Option<&'static str> {
+        None
+    }
+}
+fn custom<P: MassPropsProvider + 'static>(p: P) -> Bodies {
+    Bodies { items: vec![NamedBody { name: "test".into(), body: Body::Custom(CustomBody(Arc::new(Plain(p)))) }] }
+}
+fn rigid_paper() -> ScenarioSpec {
+    let mut s = ScenarioSpec::paper();
+    s.antenna = None;
+    s.deployment = None;
+    s
 }
 
 /// RK4 h = 0.001 s and DOP853 rtol = 1e-12 agree on the final state: two different methods with
@@ -34,7 +82,7 @@ fn regress_batch_is_deterministic_across_thread_counts() {
     let mut specs = vec![];
     for k in 0..6 {
         let mut s = ScenarioSpec::paper();
-        s.simulation.method = "dop853".into();
+        s.simulation.method = Method::Dop853;
         s.simulation.rtol = 1e-9;
         s.initial.rate_rel_orbital_rad_s = [0.01 * k as f64, -0.005, 0.002];
         specs.push(Ok(s));
@@ -52,14 +100,9 @@ fn regress_batch_is_deterministic_across_thread_counts() {
 /// error naming the time, keeps the rows computed before it, and reports "failed".
 #[test]
 fn regress_indefinite_inertia_mid_run_fails_cleanly_with_rows_kept() {
-    use deploydyn_core::mass::{MassProps, MassPropsProvider};
     use nalgebra::Matrix3;
-    #[derive(Clone)]
     struct Shrinking;
     impl MassPropsProvider for Shrinking {
-        fn name(&self) -> &str {
-            "shrinking"
-        }
         fn mass_props(&self, t: f64) -> MassProps {
             let mut p = MassProps::zero();
             // carrier J = diag(4, 4, 6); this removes 2 kg m^2/s from Jxx: indefinite after 2 s
@@ -69,11 +112,10 @@ fn regress_indefinite_inertia_mid_run_fails_cleanly_with_rows_kept() {
         }
     }
     for method in ["rk4", "dop853"] {
-        let mut s = ScenarioSpec::paper();
-        s.antenna = None;
-        s.simulation.method = method.into();
+        let mut s = rigid_paper();
+        s.simulation.method = self::method(method);
         s.simulation.t_end_s = 5.0;
-        let out = deploydyn_core::sim::run_with(&s, Shrinking, true).unwrap();
+        let out = run_with(&s, custom(Shrinking), &RunOptions::default(), vec![]).unwrap();
         let sm = &out.summary;
         assert_eq!(sm.status, RunStatus::Failed, "{method}");
         let msg = sm.message.as_deref().unwrap();
@@ -86,7 +128,7 @@ fn regress_indefinite_inertia_mid_run_fails_cleanly_with_rows_kept() {
         // rows up to the failure are kept (output every 0.1 s)
         let expect = (t_fail / 0.1).floor() as u64 + 1;
         assert!(sm.n_rows == expect || sm.n_rows == expect + 1, "{method}: {} rows", sm.n_rows);
-        assert_eq!(out.data.len() as u64, sm.n_rows * 27);
+        assert_eq!(out.data.len() as u64, sm.n_rows * out.columns.len() as u64);
     }
 }
 
@@ -94,9 +136,8 @@ fn regress_indefinite_inertia_mid_run_fails_cleanly_with_rows_kept() {
 #[test]
 fn regress_overflowing_state_fails_as_non_finite() {
     for method in ["rk4", "dop853"] {
-        let mut s = ScenarioSpec::paper();
-        s.antenna = None;
-        s.simulation.method = method.into();
+        let mut s = rigid_paper();
+        s.simulation.method = self::method(method);
         s.simulation.t_end_s = 10.0;
         s.torque.constant_body_nm = [1e306, 1e306, 0.0];
         let out = run(&s, true).unwrap();
@@ -110,23 +151,19 @@ fn regress_overflowing_state_fails_as_non_finite() {
 /// trajectory bits as evaluating them at every stage.
 #[test]
 fn regress_fixed_geometry_fast_path_matches_full_evaluation() {
-    use deploydyn_core::mass::{MassProps, MassPropsProvider, NoBodies};
-    #[derive(Clone)]
+    use deploydyn_core::mass::NoBodies;
     struct NotStatic;
     impl MassPropsProvider for NotStatic {
-        fn name(&self) -> &str {
-            "zero, re-evaluated"
-        }
         fn mass_props(&self, _t: f64) -> MassProps {
             MassProps::zero()
         }
     }
-    let mut s = ScenarioSpec::paper();
-    s.antenna = None;
+    let mut s = rigid_paper();
     s.simulation.t_end_s = 20.0;
     s.initial.rate_rel_orbital_rad_s = [0.01, -0.01, 0.02];
-    let a = deploydyn_core::sim::run_with(&s, NoBodies, true).unwrap();
-    let b = deploydyn_core::sim::run_with(&s, NotStatic, true).unwrap();
+    let o = RunOptions::default();
+    let a = run_with(&s, custom(NoBodies), &o, vec![]).unwrap();
+    let b = run_with(&s, custom(NotStatic), &o, vec![]).unwrap();
     assert_eq!(a.summary.props_evals, 1);
     assert_eq!(b.summary.props_evals, 40_001);
     assert!(a.data.iter().zip(&b.data).all(|(x, y)| x.to_bits() == y.to_bits()));

@@ -1,11 +1,13 @@
 //! Thin PyO3 binding of `deploydyn-core` (Python module `deploydyn._core`). No physics here:
 //! scenarios arrive as JSON text, results leave as dicts and NumPy arrays. Every call into the
 //! core runs under `catch_unwind`, so a Rust panic becomes a `RuntimeError`, never a crash or a
-//! `PanicException` in Python.
+//! `PanicException` in Python; core errors become `deploydyn.errors.ConfigError` /
+//! `SimulationError` built from the structured error; long runs release the GIL and stop on
+//! Ctrl-C with `KeyboardInterrupt`.
 
-use deploydyn_core::mass::MassPropsProvider;
+use deploydyn_core::mass::{CarriedBody, MassProps, MassPropsProvider};
 use deploydyn_core::math::{krylov_to_quat as k2q, quat_to_krylov as q2k};
-use deploydyn_core::sim::{run, run_batch, RunOutput, N_COLUMNS};
+use deploydyn_core::sim::{run_batch_opts, run_opts, RunOptions, RunOutput};
 use deploydyn_core::{CoreError, ScenarioSpec, COLUMNS};
 use nalgebra::{Matrix3, Vector3};
 use numpy::{PyArray1, PyArrayMethods};
@@ -13,19 +15,90 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
 
-fn core_err(e: CoreError) -> PyErr {
-    PyValueError::new_err(e.to_string())
+/// The Python exception for a core error: `deploydyn.errors.ConfigError(key, value, problem,
+/// allowed)` for invalid input (attributes, never parsed from text), `SimulationError` for
+/// anything else the engine refuses, `KeyboardInterrupt` for a cancelled run.
+fn core_err(py: Python<'_>, e: CoreError) -> PyErr {
+    let build = || -> PyResult<PyErr> {
+        let m = py.import("deploydyn.errors")?;
+        match &e {
+            CoreError::Config { key, value, problem, allowed } => {
+                let cls = m.getattr("ConfigError")?;
+                let obj = cls.call1((key.as_str(), value.as_str(), problem.as_str(), allowed.as_str()))?;
+                Ok(PyErr::from_value(obj))
+            }
+            CoreError::Parse(msg) => {
+                let cls = m.getattr("ConfigError")?;
+                let kw = PyDict::new(py);
+                kw.set_item("message", format!("scenario: {msg}"))?;
+                let obj = cls.call(("scenario",), Some(&kw))?;
+                Ok(PyErr::from_value(obj))
+            }
+            CoreError::Cancelled => Ok(pyo3::exceptions::PyKeyboardInterrupt::new_err("run cancelled")),
+            other => {
+                let cls = m.getattr("SimulationError")?;
+                Ok(PyErr::from_value(cls.call1((other.to_string(),))?))
+            }
+        }
+    };
+    build().unwrap_or_else(|err| err)
+}
+
+fn panic_text(p: Box<dyn std::any::Any + Send>) -> String {
+    p.downcast_ref::<String>()
+        .cloned()
+        .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+        .unwrap_or_else(|| "unknown panic".into())
 }
 
 fn guarded<T>(f: impl FnOnce() -> T) -> PyResult<T> {
-    catch_unwind(AssertUnwindSafe(f)).map_err(|p| {
-        let msg = p
-            .downcast_ref::<String>()
-            .cloned()
-            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-            .unwrap_or_else(|| "unknown panic".into());
-        PyRuntimeError::new_err(format!("internal error in deploydyn core: {msg}"))
+    catch_unwind(AssertUnwindSafe(f))
+        .map_err(|p| PyRuntimeError::new_err(format!("internal error in deploydyn core: {}", panic_text(p))))
+}
+
+/// Run `job` on a worker thread with the GIL released; the calling thread wakes every 50 ms to
+/// let Python handle signals (`PyErr_CheckSignals`). On an exception from a signal handler (Ctrl-C
+/// gives `KeyboardInterrupt`) the cancel flag stops the engine, the worker is joined, and the
+/// exception propagates: no partial result, no panic crossing into Python.
+fn interruptible<T: Send>(py: Python<'_>, cancel: Arc<AtomicBool>, job: impl FnOnce() -> T + Send) -> PyResult<T> {
+    let done = AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        let done = &done;
+        let handle = scope.spawn(move || {
+            let r = catch_unwind(AssertUnwindSafe(job));
+            done.store(true, Ordering::Release);
+            r
+        });
+        loop {
+            // Sleep in 2 ms slices for up to 50 ms without the GIL, then let Python look at signals.
+            let finished = py.detach(|| {
+                for _ in 0..25 {
+                    if done.load(Ordering::Acquire) {
+                        return true;
+                    }
+                    std::thread::sleep(Duration::from_millis(2));
+                }
+                done.load(Ordering::Acquire)
+            });
+            if finished {
+                break;
+            }
+            if let Err(e) = py.check_signals() {
+                cancel.store(true, Ordering::Relaxed);
+                let _ = py.detach(|| handle.join());
+                return Err(e);
+            }
+        }
+        match py.detach(|| handle.join()) {
+            Ok(Ok(v)) => Ok(v),
+            Ok(Err(p)) | Err(p) => {
+                Err(PyRuntimeError::new_err(format!("internal error in deploydyn core: {}", panic_text(p))))
+            }
+        }
     })
 }
 
@@ -33,41 +106,18 @@ fn parse(spec_json: &str) -> Result<ScenarioSpec, CoreError> {
     ScenarioSpec::from_json(spec_json)
 }
 
-fn summary_dict<'py>(py: Python<'py>, out: &RunOutput) -> PyResult<Bound<'py, PyDict>> {
-    let s = &out.summary;
-    let d = PyDict::new(py);
-    d.set_item("status", s.status.as_str())?;
-    d.set_item("message", s.message.clone())?;
-    d.set_item("t_fail_s", s.t_fail_s)?;
-    d.set_item("method", s.method.as_str())?;
-    d.set_item("steps", s.stats.steps)?;
-    d.set_item("rhs_evals", s.stats.rhs_evals)?;
-    d.set_item("rejected_steps", s.stats.rejected)?;
-    d.set_item("mass_props_evals", s.props_evals)?;
-    d.set_item("engine_wall_s", s.engine_wall_s)?;
-    d.set_item("max_dKN_kgm2_s", s.max_dkn_kgm2_s)?;
-    d.set_item("max_Kr_kgm2_s", s.max_kr_kgm2_s)?;
-    d.set_item("max_omega_rad_s", s.max_omega_rad_s)?;
-    d.set_item("max_quat_norm_err", s.max_quat_norm_err)?;
-    d.set_item("KN0_kgm2_s", s.kn0_kgm2_s.to_vec())?;
-    d.set_item("turn_deg", s.turn_deg.to_vec())?;
-    d.set_item("n_rows", s.n_rows)?;
-    let f = PyDict::new(py);
-    f.set_item("t_s", s.final_state.t_s)?;
-    f.set_item("q", s.final_state.q.to_vec())?;
-    f.set_item("krylov_deg", s.final_state.krylov_deg.to_vec())?;
-    f.set_item("omega_rad_s", s.final_state.omega_rad_s.to_vec())?;
-    d.set_item("final", f)?;
-    Ok(d)
+fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    py.import("json")?.getattr("loads")?.call1((v.to_string(),))
 }
 
 fn output_dict<'py>(py: Python<'py>, out: RunOutput, with_data: bool) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("summary", summary_dict(py, &out)?)?;
-    d.set_item("columns", COLUMNS.to_vec())?;
+    d.set_item("summary", json_to_py(py, &out.summary.to_json())?)?;
+    let n_cols = out.columns.len();
+    d.set_item("columns", out.columns)?;
     if with_data {
-        let n = out.data.len() / N_COLUMNS;
-        let arr = PyArray1::from_vec(py, out.data).reshape([n, N_COLUMNS])?;
+        let n = if n_cols == 0 { 0 } else { out.data.len() / n_cols };
+        let arr = PyArray1::from_vec(py, out.data).reshape([n, n_cols])?;
         d.set_item("data", arr)?;
     }
     Ok(d)
@@ -85,45 +135,67 @@ fn paper_scenario_json() -> String {
     ScenarioSpec::paper().to_json()
 }
 
-/// Validate a scenario in the core; raises ValueError("key.path: ...").
+/// The scenario schema as JSON (key path, type, unit, default, bounds, choices, doc).
 #[pyfunction]
-fn validate(spec_json: &str) -> PyResult<()> {
-    guarded(|| parse(spec_json).and_then(|s| s.validate()))?.map_err(core_err)
+fn schema_json() -> String {
+    deploydyn_core::schema::schema_json()
 }
 
-/// Run one scenario (GIL released). Returns {"summary", "columns", "data"}.
+/// Validate a scenario in the core; raises `deploydyn.ConfigError`; returns the warnings.
 #[pyfunction]
-fn simulate<'py>(py: Python<'py>, spec_json: &str) -> PyResult<Bound<'py, PyDict>> {
-    let out = py.detach(|| guarded(|| parse(spec_json).and_then(|s| run(&s, true))))?.map_err(core_err)?;
+#[pyo3(signature = (spec_json, max_rows=deploydyn_core::scenario::DEFAULT_MAX_ROWS))]
+fn validate(py: Python<'_>, spec_json: &str, max_rows: u64) -> PyResult<Vec<String>> {
+    guarded(|| parse(spec_json).and_then(|s| s.check(max_rows)))?.map(|c| c.warnings).map_err(|e| core_err(py, e))
+}
+
+/// Run one scenario (GIL released, Ctrl-C cancels). Returns {"summary", "columns", "data"}.
+#[pyfunction]
+#[pyo3(signature = (spec_json, max_rows=deploydyn_core::scenario::DEFAULT_MAX_ROWS))]
+fn simulate<'py>(py: Python<'py>, spec_json: &str, max_rows: u64) -> PyResult<Bound<'py, PyDict>> {
+    let cancel = Arc::new(AtomicBool::new(false));
+    let opts = RunOptions { keep_rows: true, max_rows, cancel: Some(cancel.clone()) };
+    let spec = spec_json.to_string();
+    let out = interruptible(py, cancel, move || parse(&spec).and_then(|s| run_opts(&s, &opts)))?
+        .map_err(|e| core_err(py, e))?;
     output_dict(py, out, true)
 }
 
-/// Run many scenarios in parallel in Rust (GIL released). An invalid scenario gives a failed
-/// summary with its message instead of an exception.
+/// Run many scenarios in parallel in Rust (GIL released, Ctrl-C cancels all). An invalid
+/// scenario gives a failed summary with its message instead of an exception. `threads` is
+/// capped at the number of CPUs.
 #[pyfunction]
-#[pyo3(signature = (spec_jsons, threads=0, full=false))]
+#[pyo3(signature = (spec_jsons, threads=0, full=false, max_rows=deploydyn_core::scenario::DEFAULT_MAX_ROWS))]
 fn simulate_batch<'py>(
     py: Python<'py>,
     spec_jsons: Vec<String>,
     threads: usize,
     full: bool,
+    max_rows: u64,
 ) -> PyResult<Bound<'py, PyList>> {
-    let results = py.detach(|| {
-        guarded(|| {
-            let specs: Vec<_> = spec_jsons.iter().map(|j| parse(j)).collect();
-            run_batch(&specs, threads, full)
-        })
+    let cpus = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let threads = threads.min(cpus);
+    let cancel = Arc::new(AtomicBool::new(false));
+    let opts = RunOptions { keep_rows: full, max_rows, cancel: Some(cancel.clone()) };
+    let results = interruptible(py, cancel, move || {
+        let specs: Vec<_> = spec_jsons.iter().map(|j| parse(j)).collect();
+        run_batch_opts(&specs, threads, &opts)
     })?;
     let list = PyList::empty(py);
     for r in results {
         match r {
             Ok(out) => list.append(output_dict(py, out, full)?)?,
+            Err(CoreError::Cancelled) => {
+                return Err(pyo3::exceptions::PyKeyboardInterrupt::new_err("run cancelled"));
+            }
             Err(e) => {
                 let d = PyDict::new(py);
                 let s = PyDict::new(py);
                 s.set_item("status", "failed")?;
                 s.set_item("message", e.to_string())?;
                 s.set_item("t_fail_s", py.None())?;
+                if let CoreError::Config { key, .. } = &e {
+                    s.set_item("error_key", key)?;
+                }
                 d.set_item("summary", s)?;
                 list.append(d)?;
             }
@@ -139,34 +211,7 @@ fn m3(m: &Matrix3<f64>) -> Vec<Vec<f64>> {
     (0..3).map(|i| (0..3).map(|j| m[(i, j)]).collect()).collect()
 }
 
-/// Mass properties at `t_s` (for tests and inspection): the tape's closed forms about C1, the
-/// ring's internal quantities, and the system aggregate about C.
-#[pyfunction]
-fn mass_props<'py>(py: Python<'py>, spec_json: &str, t_s: f64) -> PyResult<Bound<'py, PyDict>> {
-    let spec = parse(spec_json).map_err(core_err)?;
-    spec.validate().map_err(core_err)?;
-    let ring = spec.ring().map_err(core_err)?;
-    let carrier = spec.carrier();
-    let d = PyDict::new(py);
-    let body = match &ring {
-        Some(r) => {
-            let st = r.state(t_s);
-            let jet = |j: deploydyn_core::math::Jet| vec![j.v, j.d, j.dd];
-            d.set_item("psi", jet(st.psi))?;
-            d.set_item("s", jet(st.s))?;
-            d.set_item("rk", jet(st.rk))?;
-            d.set_item("rL", jet(st.rl))?;
-            d.set_item("m_ring", jet(st.m_ring))?;
-            d.set_item("m_drum", jet(st.m_drum))?;
-            d.set_item("phi_e", st.phi_e_rad)?;
-            d.set_item("phi_a", r.phi_a_rad)?;
-            d.set_item("phi_b", r.phi_b_rad)?;
-            d.set_item("kappa", r.kappa_m)?;
-            d.set_item("total_turn_rad", r.law.total_turn_rad)?;
-            r.mass_props(t_s)
-        }
-        None => deploydyn_core::mass::MassProps::zero(),
-    };
+fn props_dict<'py>(py: Python<'py>, body: &MassProps) -> PyResult<Bound<'py, PyDict>> {
     let tape = PyDict::new(py);
     tape.set_item("mass_kg", body.mass_kg)?;
     tape.set_item("first_moment_kgm", v3(&body.first_moment_kgm))?;
@@ -176,8 +221,47 @@ fn mass_props<'py>(py: Python<'py>, spec_json: &str, t_s: f64) -> PyResult<Bound
     tape.set_item("inertia_dot_kgm2_s", m3(&body.inertia_dot_kgm2_s))?;
     tape.set_item("h_rel_kgm2_s", v3(&body.h_rel_kgm2_s))?;
     tape.set_item("h_rel_dot_kgm2_s2", v3(&body.h_rel_dot_kgm2_s2))?;
-    d.set_item("tape", tape)?;
-    let sys = deploydyn_core::mass::SystemProps::aggregate(&carrier, &body, t_s).map_err(core_err)?;
+    Ok(tape)
+}
+
+/// Mass properties at `t_s` (for tests and inspection): each body's closed forms about C1
+/// (`bodies`), the `[antenna]` ring's internal quantities and its tape (`tape`), and the system
+/// aggregate about C (`system`).
+#[pyfunction]
+fn mass_props<'py>(py: Python<'py>, spec_json: &str, t_s: f64) -> PyResult<Bound<'py, PyDict>> {
+    let spec = parse(spec_json).map_err(|e| core_err(py, e))?;
+    spec.validate().map_err(|e| core_err(py, e))?;
+    let bodies = spec.bodies().map_err(|e| core_err(py, e))?;
+    let carrier = spec.carrier();
+    let d = PyDict::new(py);
+    if let Some(deploydyn_core::mass::bodies::Body::Ring(r)) = bodies.get("antenna") {
+        let st = r.state(t_s);
+        let jet = |j: deploydyn_core::math::Jet| vec![j.v, j.d, j.dd];
+        d.set_item("psi", jet(st.psi))?;
+        d.set_item("s", jet(st.s))?;
+        d.set_item("rk", jet(st.rk))?;
+        d.set_item("rL", jet(st.rl))?;
+        d.set_item("m_ring", jet(st.m_ring))?;
+        d.set_item("m_drum", jet(st.m_drum))?;
+        d.set_item("phi_e", st.phi_e_rad)?;
+        d.set_item("phi_a", r.phi_a_rad)?;
+        d.set_item("phi_b", r.phi_b_rad)?;
+        d.set_item("kappa", r.kappa_m)?;
+        d.set_item("total_turn_rad", r.total_turn_rad)?;
+        d.set_item("tape", props_dict(py, &r.mass_props(t_s))?)?;
+    } else {
+        d.set_item("tape", props_dict(py, &MassProps::zero())?)?;
+    }
+    let per = PyDict::new(py);
+    for b in &bodies.items {
+        let bd = props_dict(py, &b.body.mass_props(t_s))?;
+        bd.set_item("kind", b.body.kind())?;
+        bd.set_item("progress", b.body.progress(t_s))?;
+        per.set_item(&b.name, bd)?;
+    }
+    d.set_item("bodies", per)?;
+    let body = bodies.mass_props(t_s);
+    let sys = deploydyn_core::mass::SystemProps::aggregate(&carrier, &body, t_s).map_err(|e| core_err(py, e))?;
     let s = PyDict::new(py);
     s.set_item("mass_kg", sys.mass_kg)?;
     s.set_item("r_c_m", v3(&sys.r_c_m))?;
@@ -220,7 +304,7 @@ fn inertial_attitude<'py>(
             q_ob.len()
         )));
     }
-    let spec = parse(spec_json).map_err(core_err)?;
+    let spec = parse(spec_json).map_err(|e| core_err(py, e))?;
     let q = guarded(|| deploydyn_core::orbit::inertial_attitude(&spec.orbit(), &t_s, &q_ob))?;
     let n = q.len();
     let flat: Vec<f64> = q.into_iter().flatten().collect();
@@ -232,6 +316,7 @@ fn inertial_attitude<'py>(
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(version, m)?)?;
     m.add_function(wrap_pyfunction!(paper_scenario_json, m)?)?;
+    m.add_function(wrap_pyfunction!(schema_json, m)?)?;
     m.add_function(wrap_pyfunction!(validate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
@@ -240,5 +325,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(inertial_attitude, m)?)?;
     m.add_function(wrap_pyfunction!(quat_to_krylov, m)?)?;
     m.add("COLUMNS", COLUMNS.to_vec())?;
+    m.add("DEFAULT_MAX_ROWS", deploydyn_core::scenario::DEFAULT_MAX_ROWS)?;
     Ok(())
 }

@@ -47,11 +47,23 @@ pub struct Dop853Options {
     pub h_min: f64,
     /// Budget of step attempts (accepted + rejected).
     pub max_steps: u64,
+    /// Number of leading state components under error control (`usize::MAX`: all). Trailing
+    /// components (quadratures such as an integrated impulse) ride along without steering the
+    /// step size, so adding them leaves the steps of the others unchanged.
+    pub n_err: usize,
 }
 
 impl Default for Dop853Options {
     fn default() -> Self {
-        Self { rtol: 1e-10, atol: 1e-12, h_init: 0.0, h_max: f64::INFINITY, h_min: 1e-12, max_steps: 10_000_000 }
+        Self {
+            rtol: 1e-10,
+            atol: 1e-12,
+            h_init: 0.0,
+            h_max: f64::INFINITY,
+            h_min: 1e-12,
+            max_steps: 10_000_000,
+            n_err: usize::MAX,
+        }
     }
 }
 
@@ -356,11 +368,12 @@ fn next_float(x: f64) -> f64 {
 /// Hairer's combined 5th/3rd-order error estimate of the step `y -> y_new` (scaled so that a step
 /// is acceptable when the result is <= 1). Non-finite input yields a non-finite result.
 fn error_norm<const N: usize>(y: &[f64; N], y_new: &[f64; N], k: &Stages<N>, h: f64, opts: &Dop853Options) -> f64 {
-    if N == 0 {
+    let m = N.min(opts.n_err);
+    if m == 0 {
         return 0.0;
     }
     let (mut e3, mut e5) = (0.0, 0.0);
-    for i in 0..N {
+    for i in 0..m {
         let sk = opts.atol + opts.rtol * y[i].abs().max(y_new[i].abs());
         let b: f64 = B.iter().map(|&(j, w)| w * k[j][i]).sum();
         let bhh: f64 = BHH.iter().map(|&(j, w)| w * k[j][i]).sum();
@@ -372,7 +385,7 @@ fn error_norm<const N: usize>(y: &[f64; N], y_new: &[f64; N], k: &Stages<N>, h: 
     if deno <= 0.0 {
         deno = 1.0;
     }
-    h.abs() * e5 * (1.0 / (N as f64 * deno)).sqrt()
+    h.abs() * e5 * (1.0 / (m as f64 * deno)).sqrt()
 }
 
 /// Hairer's automatic initial step (`hinit` of DOP853, order 8). Costs one evaluation.
@@ -387,8 +400,9 @@ fn initial_step<const N: usize, S: OdeSystem<N>>(
     stats: &mut SolveStats,
 ) -> Result<f64, SolveError<S::Error>> {
     let sk = |i: usize| opts.atol + opts.rtol * y[i].abs();
+    let m = N.min(opts.n_err);
     let (mut dnf, mut dny) = (0.0, 0.0);
-    for i in 0..N {
+    for i in 0..m {
         dnf += (f0[i] / sk(i)).powi(2);
         dny += (y[i] / sk(i)).powi(2);
     }
@@ -402,7 +416,7 @@ fn initial_step<const N: usize, S: OdeSystem<N>>(
     sys.rhs(t + h, &y1, &mut f1).map_err(|source| SolveError::Rhs { t, source })?;
     stats.rhs_evals += 1;
     let mut der2 = 0.0;
-    for i in 0..N {
+    for i in 0..m {
         der2 += ((f1[i] - f0[i]) / sk(i)).powi(2);
     }
     let der2 = der2.sqrt() / h;

@@ -9,9 +9,11 @@
 use crate::math::Jet;
 
 /// Ramp shape `g(u)` on `[0, 1]`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum RampShape {
     /// `g = 35u⁴ − 84u⁵ + 70u⁶ − 20u⁷` (g, g', g'', g''' vanish at u = 0 and g', g'', g''' at 1).
+    #[default]
     Septic,
     /// `g = u − sin(2πu)/(2π)`.
     Cycloidal,

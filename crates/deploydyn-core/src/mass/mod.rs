@@ -6,6 +6,7 @@
 //! and their exact time derivatives taken in B ([`MassProps`]). [`SystemProps::aggregate`] sums
 //! them once per evaluation time.
 
+pub mod bodies;
 pub mod law;
 pub mod ring;
 
@@ -120,6 +121,12 @@ pub trait CarriedBody: MassPropsProvider {
     fn coordinate(&self, _t_s: f64) -> Jet {
         Jet::c(0.0)
     }
+    /// Extra output columns for drawing the body (suffixes after `<name>_`, with units).
+    fn extra_columns(&self) -> &'static [&'static str] {
+        &[]
+    }
+    /// Values of [`CarriedBody::extra_columns`] at `t_s`, appended to `out`.
+    fn extra_values(&self, _t_s: f64, _out: &mut Vec<f64>) {}
     /// Time the body's motion starts and ends [s].
     fn motion_span_s(&self) -> (f64, f64) {
         match self.law() {

@@ -19,8 +19,8 @@
 //! spiral carries that momentum because its outer end stays at A while it turns, and we add its
 //! moment about C1, `μṡ r_L (0, −a_z, a_y)`, to `K_r^{C1}` (eq. 23 omits it; docs/model.md).
 
-use super::law::{DrumLaw, RampShape};
-use super::{DeploymentState, MassProps, MassPropsProvider};
+use super::law::{Law, RampLaw, RampShape};
+use super::{CarriedBody, DeploymentState, MassProps, MassPropsProvider};
 use crate::error::CoreError;
 use crate::math::{Jet, Jet1};
 use nalgebra::{Matrix3, Vector3};
@@ -103,7 +103,7 @@ pub fn solve_phi_a(kappa: f64, phi_b: f64, length: f64) -> Result<f64, CoreError
 }
 
 /// The ring-antenna deployer: a [`MassPropsProvider`] for the tape (drum part plus ring part).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RingAntenna {
     /// Parameters.
     pub params: RingAntennaParams,
@@ -117,8 +117,10 @@ pub struct RingAntenna {
     pub tape_length_m: f64,
     /// `F(φ_A)` [m].
     f_a_m: f64,
-    /// The drum-angle law (its Ψ is `φ_A − φ_B − 2π`).
-    pub law: DrumLaw,
+    /// Total drum turn `Ψ = φ_A − φ_B − 2π` [rad].
+    pub total_turn_rad: f64,
+    /// The programme of the drum angle (ψ = law.coordinate(t, Ψ)).
+    pub law: Law,
 }
 
 /// Internal ring quantities at one time, with exact derivatives.
@@ -143,8 +145,20 @@ pub struct RingState {
 }
 
 impl RingAntenna {
-    /// Build the deployer; fails on non-physical input (the full checks live in validation).
+    /// Build the deployer with the three-phase law of `timing`.
     pub fn new(params: RingAntennaParams, timing: DeploymentTiming) -> Result<Self, CoreError> {
+        let law = Law::Ramp(RampLaw {
+            start_s: timing.start_s,
+            duration_s: timing.duration_s,
+            ramp_s: timing.ramp_s,
+            shape: timing.shape,
+        });
+        Self::with_law(params, law)
+    }
+
+    /// Build the deployer with any programme; fails on non-physical input (the full checks
+    /// live in validation).
+    pub fn with_law(params: RingAntennaParams, law: Law) -> Result<Self, CoreError> {
         let kappa = params.tape_thickness_m / TAU;
         let phi_b = params.drum_core_radius_m / kappa;
         let length = TAU * params.ring_radius_m;
@@ -158,13 +172,6 @@ impl RingAntenna {
                 "a ring longer than one winding of the drum",
             ));
         }
-        let law = DrumLaw {
-            start_s: timing.start_s,
-            duration_s: timing.duration_s,
-            ramp_s: timing.ramp_s,
-            total_turn_rad: total_turn,
-            shape: timing.shape,
-        };
         Ok(RingAntenna {
             params,
             kappa_m: kappa,
@@ -172,6 +179,7 @@ impl RingAntenna {
             phi_a_rad: phi_a,
             tape_length_m: length,
             f_a_m: spiral_arc_length(kappa, phi_a),
+            total_turn_rad: total_turn,
             law,
         })
     }
@@ -184,7 +192,7 @@ impl RingAntenna {
     /// Ring quantities at `t_s` from the drum angle law.
     #[inline]
     pub fn state(&self, t_s: f64) -> RingState {
-        self.state_from_psi(self.law.psi(t_s))
+        self.state_from_psi(self.law.coordinate(t_s, self.total_turn_rad))
     }
 
     /// Ring quantities for a given drum-angle jet `(ψ, ψ̇, ψ̈)`.
@@ -278,6 +286,35 @@ impl MassPropsProvider for RingAntenna {
         let st = self.state(t_s);
         DeploymentState { psi_rad: st.psi.v, s_m: st.s.v, rk_m: st.rk.v }
     }
+    fn static_after_s(&self) -> f64 {
+        self.law.end_s()
+    }
+}
+
+impl CarriedBody for RingAntenna {
+    fn kind(&self) -> &'static str {
+        "ring"
+    }
+    fn law(&self) -> Option<&Law> {
+        Some(&self.law)
+    }
+    fn progress(&self, t_s: f64) -> f64 {
+        self.law.coordinate(t_s, self.total_turn_rad).v / self.total_turn_rad
+    }
+    fn coordinate_name(&self) -> Option<&'static str> {
+        Some("psi_rad")
+    }
+    fn coordinate(&self, t_s: f64) -> Jet {
+        self.law.coordinate(t_s, self.total_turn_rad)
+    }
+    fn extra_columns(&self) -> &'static [&'static str] {
+        &["rk_m", "rL_m"]
+    }
+    fn extra_values(&self, t_s: f64, out: &mut Vec<f64>) {
+        let st = self.state(t_s);
+        out.push(st.rk.v);
+        out.push(st.rl.v);
+    }
 }
 
 #[cfg(test)]
@@ -306,8 +343,9 @@ mod tests {
         let r = paper_ring();
         assert!((r.phi_b_rad - 628.3185).abs() < 1e-4);
         assert!((r.phi_a_rad - r.phi_b_rad - 365.14).abs() < 0.01, "Phi = {}", r.phi_a_rad - r.phi_b_rad);
-        assert!((r.law.total_turn_rad - 358.857).abs() < 0.01);
-        assert!((r.law.coast_speed_rad_s() - 1.4354).abs() < 1e-3);
+        assert!((r.total_turn_rad - 358.857).abs() < 0.01);
+        let Law::Ramp(l) = &r.law;
+        assert!((l.drum(r.total_turn_rad).coast_speed_rad_s() - 1.4354).abs() < 1e-3);
         assert!((r.tape_mass_kg() - 13.95).abs() < 0.01);
         // F(φ_A) − F(φ_B) = L to round-off
         let l = spiral_arc_length(r.kappa_m, r.phi_a_rad) - spiral_arc_length(r.kappa_m, r.phi_b_rad);

@@ -1,0 +1,161 @@
+//! The carried bodies of a scenario as one list: each entry is a named provider of one kind,
+//! dispatched through the [`Body`] enum (no virtual calls in the integrator's loop), and the list
+//! sums their mass properties about C1.
+
+use super::law::Law;
+use super::ring::RingAntenna;
+use super::{CarriedBody, DeploymentState, MassProps, MassPropsProvider};
+use crate::math::Jet;
+use std::sync::Arc;
+
+/// One carried body of any kind.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Body {
+    /// Ring antenna unwound from a tape drum.
+    Ring(RingAntenna),
+    /// Any other provider (studies, variants, user kinds): one virtual call per evaluation.
+    Custom(CustomBody),
+}
+
+/// A user-supplied carried body behind a shared pointer.
+#[derive(Clone)]
+pub struct CustomBody(pub Arc<dyn CarriedBody>);
+
+impl std::fmt::Debug for CustomBody {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "CustomBody({})", self.0.kind())
+    }
+}
+
+impl PartialEq for CustomBody {
+    fn eq(&self, o: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &o.0)
+    }
+}
+
+macro_rules! dispatch {
+    ($self:expr, $b:ident => $e:expr) => {
+        match $self {
+            Body::Ring($b) => $e,
+            Body::Custom(c) => {
+                let $b = c.0.as_ref();
+                $e
+            }
+        }
+    };
+}
+
+impl MassPropsProvider for Body {
+    #[inline]
+    fn mass_props(&self, t_s: f64) -> MassProps {
+        dispatch!(self, b => b.mass_props(t_s))
+    }
+    fn breakpoints_s(&self) -> Vec<f64> {
+        dispatch!(self, b => b.breakpoints_s())
+    }
+    fn is_static(&self) -> bool {
+        dispatch!(self, b => b.is_static())
+    }
+    fn static_after_s(&self) -> f64 {
+        dispatch!(self, b => b.static_after_s())
+    }
+    fn deployment_state(&self, t_s: f64) -> DeploymentState {
+        dispatch!(self, b => b.deployment_state(t_s))
+    }
+}
+
+impl CarriedBody for Body {
+    fn kind(&self) -> &'static str {
+        dispatch!(self, b => b.kind())
+    }
+    fn law(&self) -> Option<&Law> {
+        dispatch!(self, b => b.law())
+    }
+    fn progress(&self, t_s: f64) -> f64 {
+        dispatch!(self, b => b.progress(t_s))
+    }
+    fn coordinate_name(&self) -> Option<&'static str> {
+        dispatch!(self, b => b.coordinate_name())
+    }
+    fn coordinate(&self, t_s: f64) -> Jet {
+        dispatch!(self, b => b.coordinate(t_s))
+    }
+    fn motion_span_s(&self) -> (f64, f64) {
+        dispatch!(self, b => b.motion_span_s())
+    }
+    fn extra_columns(&self) -> &'static [&'static str] {
+        dispatch!(self, b => b.extra_columns())
+    }
+    fn extra_values(&self, t_s: f64, out: &mut Vec<f64>) {
+        dispatch!(self, b => b.extra_values(t_s, out))
+    }
+}
+
+/// A body with its scenario name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NamedBody {
+    /// Unique name (`[A-Za-z0-9_]+`), used in column names and key paths.
+    pub name: String,
+    /// The provider.
+    pub body: Body,
+}
+
+/// Every carried body of a scenario.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Bodies {
+    /// In scenario order (the `[antenna]` shorthand first).
+    pub items: Vec<NamedBody>,
+}
+
+impl Bodies {
+    /// The body named `name`.
+    pub fn get(&self, name: &str) -> Option<&Body> {
+        self.items.iter().find(|b| b.name == name).map(|b| &b.body)
+    }
+    /// Output column names appended by the bodies: `<name>_progress` and `<name>_<coordinate>`.
+    pub fn columns(&self) -> Vec<String> {
+        let mut v = vec![];
+        for b in &self.items {
+            v.push(format!("{}_progress", b.name));
+            if let Some(c) = b.body.coordinate_name() {
+                v.push(format!("{}_{c}", b.name));
+            }
+            for c in b.body.extra_columns() {
+                v.push(format!("{}_{c}", b.name));
+            }
+        }
+        v
+    }
+}
+
+impl MassPropsProvider for Bodies {
+    /// The sum over the bodies, starting from the first body's own values (so one body's
+    /// properties pass through unchanged, bit for bit).
+    #[inline]
+    fn mass_props(&self, t_s: f64) -> MassProps {
+        let mut it = self.items.iter();
+        match it.next() {
+            None => MassProps::zero(),
+            Some(first) => it.fold(first.body.mass_props(t_s), |acc, b| acc.add(&b.body.mass_props(t_s))),
+        }
+    }
+    fn breakpoints_s(&self) -> Vec<f64> {
+        let mut v: Vec<f64> = self.items.iter().flat_map(|b| b.body.breakpoints_s()).collect();
+        v.sort_by(|a, b| a.total_cmp(b));
+        v.dedup();
+        v
+    }
+    fn is_static(&self) -> bool {
+        self.items.iter().all(|b| b.body.is_static())
+    }
+    fn static_after_s(&self) -> f64 {
+        self.items.iter().map(|b| b.body.static_after_s()).fold(f64::NEG_INFINITY, f64::max)
+    }
+    /// The 0.1 columns come from the body named `antenna` when there is one (a ring), else zeros.
+    fn deployment_state(&self, t_s: f64) -> DeploymentState {
+        match self.get("antenna") {
+            Some(b @ Body::Ring(_)) => b.deployment_state(t_s),
+            _ => DeploymentState::default(),
+        }
+    }
+}
