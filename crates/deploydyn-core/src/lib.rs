@@ -30,7 +30,8 @@
 //! ## Layout
 //! [`math`] (jets, quaternions, Krylov angles) → [`mass`] (providers, ring deployer, drum law,
 //! aggregation) → [`dynamics`] (equations of motion) ; [`integrate`] knows only
-//! [`integrate::OdeSystem`]; [`scenario`] and [`sim`] wire them together.
+//! [`integrate::OdeSystem`]; [`torque`] (gravity gradient, Jacobi integral) plugs into
+//! [`dynamics::TorqueModel`]; [`scenario`] and [`sim`] wire them together.
 
 #![warn(missing_docs)]
 // `!(x > 0.0)` is how we reject NaN together with out-of-range values; keep it readable.
@@ -44,6 +45,7 @@ pub mod math;
 pub mod orbit;
 pub mod scenario;
 pub mod sim;
+pub mod torque;
 
 pub use error::CoreError;
 pub use scenario::ScenarioSpec;
