@@ -6,7 +6,11 @@
 //! `w = (t0 + T − t)/τ`: `ψ = Ψ − V τ G(w)`, `ψ̇ = V g(w)`, `ψ̈ = −(V/τ) g'(w)`. Before t0, ψ = 0;
 //! after t0 + T, ψ = Ψ. `g` rises from 0 to 1 with `G(1) = ∫₀¹ g = 1/2`, so ψ is continuous.
 
+use super::csvtable::read_csv_table;
+use super::interp::{clamped_spline_m, cubic_eval, locate, quintic_eval};
+use crate::error::CoreError;
 use crate::math::Jet;
+use std::path::Path;
 
 /// Ramp shape `g(u)` on `[0, 1]`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -99,6 +103,10 @@ impl DrumLaw {
 pub enum Law {
     /// The paper's three-phase law (opening ramp, coast, closing ramp).
     Ramp(RampLaw),
+    /// Progress interpolated from user samples ([`TableLaw`]).
+    Table(TableLaw),
+    /// A designed speed profile through interior knots ([`SplineLaw`]).
+    Spline(SplineLaw),
 }
 
 /// Timing of the three-phase law (MODEL-NOTES "Deployment law").
@@ -135,6 +143,8 @@ impl Law {
     pub fn coordinate(&self, t_s: f64, total: f64) -> Jet {
         match self {
             Law::Ramp(r) => r.drum(total).psi(t_s),
+            Law::Table(l) => l.progress(t_s) * total,
+            Law::Spline(l) => l.progress(t_s) * total,
         }
     }
 
@@ -148,6 +158,8 @@ impl Law {
     pub fn start_s(&self) -> f64 {
         match self {
             Law::Ramp(r) => r.start_s,
+            Law::Table(l) => l.start_s(),
+            Law::Spline(l) => l.start_s(),
         }
     }
 
@@ -155,6 +167,8 @@ impl Law {
     pub fn end_s(&self) -> f64 {
         match self {
             Law::Ramp(r) => r.start_s + r.duration_s,
+            Law::Table(l) => l.end_s(),
+            Law::Spline(l) => l.end_s(),
         }
     }
 
@@ -162,7 +176,337 @@ impl Law {
     pub fn breakpoints_s(&self) -> Vec<f64> {
         match self {
             Law::Ramp(r) => r.drum(1.0).breakpoints_s(),
+            Law::Table(l) => vec![l.start_s(), l.end_s()],
+            Law::Spline(l) => l.breakpoints_s(),
         }
+    }
+}
+
+/// How a [`TableLaw`] interpolates between its samples.
+#[derive(Debug, Clone, PartialEq)]
+enum TableInterp {
+    /// C² cubic spline with zero end slopes; `m` are its second derivatives at the samples.
+    Cubic { m: Vec<f64> },
+    /// Quintic Hermite through the given progress, rate and acceleration.
+    Quintic { rate: Vec<f64>, accel: Vec<f64> },
+}
+
+/// Progress `p(t)` interpolated from user samples `(t_i, p_i[, ṗ_i, p̈_i])`, with `t_i` measured
+/// from the law's start `start_s`.
+///
+/// * With rate and acceleration columns: the quintic Hermite interpolant on every interval
+///   (value, rate and acceleration match the samples, so p is C²).
+/// * Without: the C² cubic spline through the progress samples with zero first derivative at
+///   the first and the last sample (the complete, "clamped" spline; the law is a rest-to-rest
+///   programme, and zero end slopes join the held values outside the table with a continuous
+///   rate).
+/// * Before the first sample p is the first row's value (normally 0), after the last sample the
+///   last row's value, both with zero rates.
+///
+/// Breakpoints are only the first and last sample times: inside the table p is C² in both modes
+/// (only the third derivative jumps at samples, which a fixed-step RK4 does not notice), and a
+/// table of 1e5 rows would otherwise force an adaptive integrator onto every sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TableLaw {
+    start_s: f64,
+    t_s: Vec<f64>,
+    p: Vec<f64>,
+    interp: TableInterp,
+}
+
+/// Tolerance [-] within which progress outside `[0, 1]` is clipped instead of rejected.
+pub const PROGRESS_CLIP_TOL: f64 = 1e-9;
+
+/// CSV columns of a table law: required, then optional (both optional ones or neither).
+pub const TABLE_LAW_COLUMNS: ([&str; 2], [&str; 2]) =
+    (["t_s", "progress"], ["progress_rate_1_s", "progress_accel_1_s2"]);
+
+impl TableLaw {
+    /// Build from samples: `t_s` [s] from `start_s` [s], progress `p` [-] in `[0, 1]` (within
+    /// [`PROGRESS_CLIP_TOL`], then clipped), optionally `(rate [1/s], accel [1/s²])`. Errors name
+    /// `key`, `source` (the file or other origin) and the 1-based data row.
+    pub fn new(
+        start_s: f64,
+        t_s: Vec<f64>,
+        p: Vec<f64>,
+        rate_accel: Option<(Vec<f64>, Vec<f64>)>,
+        key: &str,
+        source: &str,
+    ) -> Result<Self, CoreError> {
+        let rows: Vec<String> = (1..=t_s.len()).map(|i| format!("row {i}")).collect();
+        Self::build(start_s, t_s, p, rate_accel, key, source, &rows)
+    }
+
+    /// Load from a CSV file with columns `t_s, progress` and optionally both
+    /// `progress_rate_1_s, progress_accel_1_s2` (see [`super::csvtable::read_csv_columns`]);
+    /// errors name the file and the 1-based line.
+    pub fn from_csv(path: &Path, key: &str, start_s: f64) -> Result<Self, CoreError> {
+        let (req, opt) = TABLE_LAW_COLUMNS;
+        let tab = read_csv_table(path, key, &req, &opt)?;
+        let file = path.display().to_string();
+        let rate = tab.column(opt[0]).map(<[f64]>::to_vec);
+        let accel = tab.column(opt[1]).map(<[f64]>::to_vec);
+        let ra = match (rate, accel) {
+            (Some(r), Some(a)) => Some((r, a)),
+            (None, None) => None,
+            _ => {
+                return Err(CoreError::config(
+                    key,
+                    &file,
+                    "gives only one of progress_rate_1_s and progress_accel_1_s2",
+                    "both columns (quintic Hermite) or neither (cubic spline)",
+                ))
+            }
+        };
+        let rows: Vec<String> = tab.lines.iter().map(|l| format!("line {l}")).collect();
+        let t = tab.column("t_s").unwrap_or_default().to_vec();
+        let p = tab.column("progress").unwrap_or_default().to_vec();
+        Self::build(start_s, t, p, ra, key, &file, &rows)
+    }
+
+    fn build(
+        start_s: f64,
+        t_s: Vec<f64>,
+        mut p: Vec<f64>,
+        rate_accel: Option<(Vec<f64>, Vec<f64>)>,
+        key: &str,
+        source: &str,
+        rows: &[String],
+    ) -> Result<Self, CoreError> {
+        if !start_s.is_finite() {
+            return Err(CoreError::config(key, start_s, "is not a finite start time", "a finite number of seconds"));
+        }
+        let n = t_s.len();
+        if n < 2 || p.len() != n {
+            return Err(CoreError::config(
+                key,
+                source,
+                format!("has {n} time samples and {} progress samples", p.len()),
+                "at least two rows, one progress per time",
+            ));
+        }
+        let bad = |i: usize, what: &str, val: f64, allowed: &str| {
+            CoreError::config(key, val, format!("{what} in {source} {}", rows[i]), allowed.to_string())
+        };
+        for i in 0..n {
+            if !t_s[i].is_finite() {
+                return Err(bad(i, "time is not finite", t_s[i], "finite t_s"));
+            }
+            if i > 0 && t_s[i] <= t_s[i - 1] {
+                return Err(bad(i, "time does not increase", t_s[i], "strictly increasing t_s"));
+            }
+            if !p[i].is_finite() {
+                return Err(bad(i, "progress is not finite", p[i], "finite progress in [0, 1]"));
+            }
+            if p[i] < -PROGRESS_CLIP_TOL || p[i] > 1.0 + PROGRESS_CLIP_TOL {
+                return Err(bad(i, "progress is outside [0, 1]", p[i], "progress in [0, 1] (within 1e-9)"));
+            }
+            p[i] = p[i].clamp(0.0, 1.0);
+        }
+        let interp = match rate_accel {
+            None => TableInterp::Cubic { m: clamped_spline_m(&t_s, &p) },
+            Some((rate, accel)) => {
+                if rate.len() != n || accel.len() != n {
+                    return Err(CoreError::config(
+                        key,
+                        source,
+                        "rate or acceleration column length differs",
+                        "one value per row",
+                    ));
+                }
+                for i in 0..n {
+                    if !rate[i].is_finite() {
+                        return Err(bad(i, "progress rate is not finite", rate[i], "finite numbers"));
+                    }
+                    if !accel[i].is_finite() {
+                        return Err(bad(i, "progress acceleration is not finite", accel[i], "finite numbers"));
+                    }
+                }
+                TableInterp::Quintic { rate, accel }
+            }
+        };
+        Ok(TableLaw { start_s, t_s, p, interp })
+    }
+
+    /// Progress jet `(p, ṗ [1/s], p̈ [1/s²])` at absolute time `t_s` [s].
+    #[inline]
+    pub fn progress(&self, t_s: f64) -> Jet {
+        let x = t_s - self.start_s;
+        let n = self.t_s.len();
+        if x <= self.t_s[0] {
+            return Jet::c(self.p[0]);
+        }
+        if x >= self.t_s[n - 1] {
+            return Jet::c(self.p[n - 1]);
+        }
+        let i = locate(&self.t_s, x);
+        match &self.interp {
+            TableInterp::Cubic { m } => cubic_eval(&self.t_s, &self.p, m, i, x),
+            TableInterp::Quintic { rate, accel } => quintic_eval(&self.t_s, &self.p, rate, accel, i, x),
+        }
+    }
+
+    /// Absolute time of the first sample [s].
+    pub fn start_s(&self) -> f64 {
+        self.start_s + self.t_s[0]
+    }
+
+    /// Absolute time of the last sample [s].
+    pub fn end_s(&self) -> f64 {
+        self.start_s + self.t_s[self.t_s.len() - 1]
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t_s.len()
+    }
+
+    /// Never true (a table law has at least two samples).
+    pub fn is_empty(&self) -> bool {
+        self.t_s.is_empty()
+    }
+
+    /// True when the law interpolates given rates and accelerations (quintic Hermite).
+    pub fn is_quintic(&self) -> bool {
+        matches!(self.interp, TableInterp::Quintic { .. })
+    }
+}
+
+/// A designed law: the progress speed `ṗ(t)` is a smooth non-negative curve through `n ≥ 2`
+/// relative speeds (`knots`) at the equally spaced interior times `t0 + jT/(n+1)`, j = 1..n, with
+/// zero speed and zero acceleration at `t0` and `t0 + T`, scaled so that p rises from 0 to 1
+/// exactly over the duration T.
+///
+/// Construction: in `u = (t − t0)/T` the speed shape `v(u)` is the C¹ piecewise-cubic Hermite
+/// interpolant of the nodes `(0, 0), (j/(n+1), knots[j−1]), (1, 0)`. End slopes are 0 (zero
+/// acceleration). An interior slope is 0 where the neighbouring secants Δ differ in sign or one is
+/// zero, otherwise the mean of the two secants limited in magnitude to `3 min(|Δ_left|, |Δ_right|)`
+/// (Fritsch–Carlson 1980: with `0 ≤ m/Δ ≤ 3` at both ends of an interval the cubic is monotone
+/// there). So v lies between its node values on every interval, and `v ≥ 0` everywhere since every
+/// node value is ≥ 0. Then `p(u) = ∫₀ᵘ v / ∫₀¹ v` is integrated exactly (quartic per interval),
+/// `ṗ = v/(I T)`, `p̈ = v'/(I T²)` with `I = ∫₀¹ v`. p is C², its third derivative jumps at knots.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SplineLaw {
+    start_s: f64,
+    duration_s: f64,
+    knots: Vec<f64>,
+    /// Node values `v_j`, j = 0..n+1 (zeros at both ends).
+    y: Vec<f64>,
+    /// Node slopes `dv/du`.
+    slope: Vec<f64>,
+    /// `∫₀^{u_j} v du` at every node.
+    cum: Vec<f64>,
+}
+
+impl SplineLaw {
+    /// Build from the start `start_s` [s], duration `duration_s` [s] (> 0) and `knots` (n ≥ 2
+    /// relative speeds [-], all finite and ≥ 0, not all 0). `key` names the scenario key in errors.
+    pub fn new(start_s: f64, duration_s: f64, knots: Vec<f64>, key: &str) -> Result<Self, CoreError> {
+        if !start_s.is_finite() {
+            return Err(CoreError::config(format!("{key}.start_s"), start_s, "is not finite", "a finite time [s]"));
+        }
+        if !(duration_s.is_finite() && duration_s > 0.0) {
+            return Err(CoreError::config(
+                format!("{key}.duration_s"),
+                duration_s,
+                "is not a positive duration",
+                "> 0 s",
+            ));
+        }
+        if knots.len() < 2 {
+            return Err(CoreError::config(format!("{key}.knots"), knots.len(), "knots given", "at least 2 knots"));
+        }
+        for (i, &k) in knots.iter().enumerate() {
+            if !(k.is_finite() && k >= 0.0) {
+                return Err(CoreError::config(
+                    format!("{key}.knots[{i}]"),
+                    k,
+                    "is not a finite speed ≥ 0",
+                    "finite values ≥ 0",
+                ));
+            }
+        }
+        if knots.iter().all(|&k| k == 0.0) {
+            return Err(CoreError::config(format!("{key}.knots"), "all 0", "never move", "at least one knot > 0"));
+        }
+        let n1 = knots.len() + 1; // number of intervals
+        let hu = 1.0 / n1 as f64;
+        let mut y = Vec::with_capacity(n1 + 1);
+        y.push(0.0);
+        y.extend_from_slice(&knots);
+        y.push(0.0);
+        let secant: Vec<f64> = (0..n1).map(|j| (y[j + 1] - y[j]) / hu).collect();
+        let mut slope = vec![0.0; n1 + 1];
+        for j in 1..n1 {
+            let (a, b) = (secant[j - 1], secant[j]);
+            if a * b > 0.0 {
+                let mean = 0.5 * (a + b);
+                let lim = 3.0 * a.abs().min(b.abs());
+                slope[j] = mean.signum() * mean.abs().min(lim);
+            }
+        }
+        let mut cum = vec![0.0; n1 + 1];
+        for j in 0..n1 {
+            cum[j + 1] = cum[j] + hu * 0.5 * (y[j] + y[j + 1]) + hu * hu * (slope[j] - slope[j + 1]) / 12.0;
+        }
+        Ok(SplineLaw { start_s, duration_s, knots, y, slope, cum })
+    }
+
+    /// Start time [s].
+    pub fn start_s(&self) -> f64 {
+        self.start_s
+    }
+
+    /// End time `start + duration` [s].
+    pub fn end_s(&self) -> f64 {
+        self.start_s + self.duration_s
+    }
+
+    /// Duration [s].
+    pub fn duration_s(&self) -> f64 {
+        self.duration_s
+    }
+
+    /// The interior relative speeds as given [-].
+    pub fn knots(&self) -> &[f64] {
+        &self.knots
+    }
+
+    /// Start, the interior knot times and the end [s] (p''' jumps at the knots).
+    pub fn breakpoints_s(&self) -> Vec<f64> {
+        let n1 = self.knots.len() + 1;
+        (0..=n1).map(|j| self.start_s + self.duration_s * j as f64 / n1 as f64).collect()
+    }
+
+    /// Progress jet `(p, ṗ [1/s], p̈ [1/s²])` at `t_s` [s]: 0 before the start, 1 after the end.
+    #[inline]
+    pub fn progress(&self, t_s: f64) -> Jet {
+        let u = (t_s - self.start_s) / self.duration_s;
+        if u <= 0.0 {
+            return Jet::c(0.0);
+        }
+        if u >= 1.0 {
+            return Jet::c(1.0);
+        }
+        let n1 = self.knots.len() + 1;
+        let hu = 1.0 / n1 as f64;
+        let j = ((u * n1 as f64) as usize).min(n1 - 1);
+        let s = (u - j as f64 * hu) / hu;
+        let (y0, y1, m0, m1) = (self.y[j], self.y[j + 1], self.slope[j] * hu, self.slope[j + 1] * hu);
+        let s2 = s * s;
+        let s3 = s2 * s;
+        let s4 = s2 * s2;
+        let v =
+            (2.0 * s3 - 3.0 * s2 + 1.0) * y0 + (s3 - 2.0 * s2 + s) * m0 + (3.0 * s2 - 2.0 * s3) * y1 + (s3 - s2) * m1;
+        let dv_ds = (6.0 * s2 - 6.0 * s) * (y0 - y1) + (3.0 * s2 - 4.0 * s + 1.0) * m0 + (3.0 * s2 - 2.0 * s) * m1;
+        let int = hu
+            * ((0.5 * s4 - s3 + s) * y0
+                + (0.25 * s4 - 2.0 * s3 / 3.0 + 0.5 * s2) * m0
+                + (s3 - 0.5 * s4) * y1
+                + (0.25 * s4 - s3 / 3.0) * m1);
+        let total = self.cum[n1];
+        let big_t = self.duration_s;
+        Jet::new((self.cum[j] + int) / total, v / (total * big_t), dv_ds / (hu * total * big_t * big_t))
     }
 }
 
@@ -201,5 +545,166 @@ mod tests {
             let (gg, g, gp) = shape.eval(1.0);
             assert!((gg - 0.5).abs() < 1e-15 && (g - 1.0).abs() < 1e-15 && gp.abs() < 1e-12);
         }
+    }
+
+    fn septic() -> Law {
+        Law::Ramp(RampLaw { start_s: 5.0, duration_s: 300.0, ramp_s: 50.0, shape: RampShape::Septic })
+    }
+
+    /// Sample the septic ramp law's own progress every 10 ms (from its start).
+    fn sampled(with_rates: bool) -> TableLaw {
+        let r = septic();
+        let n = 30_000;
+        let t: Vec<f64> = (0..=n).map(|i| i as f64 * 0.01).collect();
+        let j: Vec<Jet> = t.iter().map(|&x| r.progress(5.0 + x)).collect();
+        let p = j.iter().map(|x| x.v).collect();
+        let ra = with_rates.then(|| (j.iter().map(|x| x.d).collect(), j.iter().map(|x| x.dd).collect()));
+        TableLaw::new(5.0, t, p, ra, "law", "samples").unwrap()
+    }
+
+    /// Max |error| of (p, ṗ, p̈) of a law against the ramp on a dense off-sample grid.
+    fn errors_vs_ramp(l: &Law) -> [f64; 3] {
+        let r = septic();
+        let mut e = [0.0f64; 3];
+        for i in 0..=100_000 {
+            let t = 0.0 + 315.0 * i as f64 / 100_000.0 + 1.234e-4;
+            let (a, b) = (l.progress(t), r.progress(t));
+            e[0] = e[0].max((a.v - b.v).abs());
+            e[1] = e[1].max((a.d - b.d).abs());
+            e[2] = e[2].max((a.dd - b.dd).abs());
+        }
+        e
+    }
+
+    #[test]
+    fn table_law_reproduces_the_ramp_law() {
+        let r = septic();
+        // scales: max ṗ = 1/250 1/s, max |p̈| = (V/τ)·max g' = (1/250)/50·(140/64) 1/s²
+        let (vmax, amax) = (1.0 / 250.0, 1.0 / 250.0 / 50.0 * 140.0 / 64.0);
+        let q = Law::Table(sampled(true));
+        let eq = errors_vs_ramp(&q);
+        let c = Law::Table(sampled(false));
+        let ec = errors_vs_ramp(&c);
+        println!(
+            "table law vs septic ramp, 10 ms samples: quintic |dp| {:.1e} |dp'| {:.1e} ({:.1e} rel) |dp''| {:.1e} ({:.1e} rel); \
+             cubic |dp| {:.1e} |dp'| {:.1e} ({:.1e} rel) |dp''| {:.1e} ({:.1e} rel)",
+            eq[0], eq[1], eq[1] / vmax, eq[2], eq[2] / amax, ec[0], ec[1], ec[1] / vmax, ec[2], ec[2] / amax
+        );
+        // p̈ is round-off limited in both: ulp(p)/h² ≈ 1e-16/1e-4 per unit coefficient.
+        assert!(eq[0] < 1e-12 && eq[1] / vmax < 1e-9 && eq[2] / amax < 1e-6, "{eq:?}");
+        assert!(ec[0] < 1e-10 && ec[1] / vmax < 1e-7 && ec[2] / amax < 1e-5, "{ec:?}");
+        assert_eq!(q.start_s(), 5.0);
+        assert_eq!(q.end_s(), 305.0);
+        assert_eq!(q.breakpoints_s(), vec![5.0, 305.0]);
+        assert_eq!(q.coordinate(400.0, 2.0), Jet::c(2.0));
+        assert_eq!(q.coordinate(1.0, 2.0), Jet::c(0.0));
+        assert!((q.coordinate(100.0, 3.0).d - 3.0 * r.progress(100.0).d).abs() < 1e-12);
+    }
+
+    #[test]
+    fn table_law_validation() {
+        let t = vec![0.0, 1.0, 2.0];
+        let e =
+            TableLaw::new(0.0, t.clone(), vec![0.0, 0.5, 1.0 + 2e-9], None, "bodies[1].law", "prog.csv").unwrap_err();
+        let s = e.to_string();
+        assert!(s.contains("outside [0, 1]") && s.contains("prog.csv row 3") && s.contains("bodies[1].law"), "{s}");
+        let l = TableLaw::new(0.0, t.clone(), vec![-5e-10, 0.5, 1.0 + 5e-10], None, "k", "x").unwrap();
+        assert_eq!(l.progress(-1.0).v, 0.0);
+        assert_eq!(l.progress(3.0).v, 1.0);
+        let s = TableLaw::new(0.0, vec![0.0, 1.0, 1.0], vec![0.0, 0.5, 1.0], None, "k", "x").unwrap_err().to_string();
+        assert!(s.contains("does not increase") && s.contains("row 3"), "{s}");
+        let s = TableLaw::new(0.0, t.clone(), vec![0.0, f64::NAN, 1.0], None, "k", "x").unwrap_err().to_string();
+        assert!(s.contains("not finite") && s.contains("row 2"), "{s}");
+        let ra = Some((vec![0.0, f64::INFINITY, 0.0], vec![0.0; 3]));
+        let s = TableLaw::new(0.0, t, vec![0.0, 0.5, 1.0], ra, "k", "x").unwrap_err().to_string();
+        assert!(s.contains("rate is not finite") && s.contains("row 2"), "{s}");
+    }
+
+    fn temp(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("deploydyn-law-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir.join(name)
+    }
+
+    #[test]
+    fn table_law_from_csv_big_file_and_errors() {
+        use std::fmt::Write as _;
+        let r = septic();
+        let n = 100_000;
+        let mut text = String::from("t_s,progress,progress_accel_1_s2,progress_rate_1_s\n");
+        for i in 0..n {
+            let t = i as f64 * 300.0 / (n - 1) as f64;
+            let j = r.progress(5.0 + t);
+            let _ = writeln!(text, "{t},{},{},{}", j.v, j.dd, j.d);
+        }
+        let path = temp("big.csv");
+        std::fs::write(&path, &text).unwrap();
+        let t0 = std::time::Instant::now();
+        let l = TableLaw::from_csv(&path, "law.file", 5.0).unwrap();
+        println!("loaded {} rows in {:.3} s (this build profile)", l.len(), t0.elapsed().as_secs_f64());
+        assert!(l.is_quintic() && l.len() == n);
+        assert!((l.progress(123.4567).v - r.progress(123.4567).v).abs() < 1e-12);
+        // a progress error names the file line
+        let path = temp("bad.csv");
+        std::fs::write(&path, "# header next\nt_s,progress\n0,0\n1,1.5\n").unwrap();
+        let s = TableLaw::from_csv(&path, "law.file", 0.0).unwrap_err().to_string();
+        assert!(s.contains("bad.csv line 4") && s.contains("outside"), "{s}");
+        std::fs::write(&path, "t_s,progress,progress_rate_1_s\n0,0,0\n1,1,0\n").unwrap();
+        let s = TableLaw::from_csv(&path, "law.file", 0.0).unwrap_err().to_string();
+        assert!(s.contains("only one of"), "{s}");
+    }
+
+    #[test]
+    fn spline_law_ends_sign_and_derivatives() {
+        for knots in [vec![1.0, 1.0], vec![0.2, 3.0, 0.0, 0.0, 2.5, 0.1], vec![5.0, 0.0, 5.0, 0.01, 4.0]] {
+            let sl = SplineLaw::new(10.0, 120.0, knots.clone(), "law").unwrap();
+            let l = Law::Spline(sl.clone());
+            for t in [10.0, 130.0] {
+                let j = sl.progress(t);
+                assert!(j.d == 0.0 && j.dd == 0.0);
+            }
+            assert_eq!(sl.progress(10.0).v, 0.0);
+            assert!((sl.progress(130.0 - 1e-12).v - 1.0).abs() < 1e-12);
+            // ṗ, p̈ → 0 at the ends (continuous with the held values)
+            let (a, b) = (sl.progress(10.0 + 1e-6), sl.progress(130.0 - 1e-6));
+            assert!(a.d.abs() < 1e-9 && b.d.abs() < 1e-9 && a.dd.abs() < 1e-6 && b.dd.abs() < 1e-6, "{a:?} {b:?}");
+            let mut min_rate = f64::INFINITY;
+            for i in 0..=200_000 {
+                let j = sl.progress(10.0 + 120.0 * i as f64 / 200_000.0);
+                min_rate = min_rate.min(j.d);
+            }
+            // derivatives against 8th-order differences away from the knots
+            let h = 1e-3;
+            let w = [(1.0, 4.0 / 5.0), (2.0, -1.0 / 5.0), (3.0, 4.0 / 105.0), (4.0, -1.0 / 280.0)];
+            let (mut e1, mut e2, mut s1, mut s2) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+            let bps = l.breakpoints_s();
+            for i in 0..25 {
+                let t = 10.3 + 4.77 * i as f64;
+                if bps.iter().any(|b| (b - t).abs() < 5.0 * h) {
+                    continue;
+                }
+                let (mut d1, mut d2) = (0.0, 0.0);
+                for &(k, c) in &w {
+                    let (p, m) = (sl.progress(t + k * h), sl.progress(t - k * h));
+                    d1 += (p.v - m.v) * c / h;
+                    d2 += (p.d - m.d) * c / h;
+                }
+                let j = sl.progress(t);
+                e1 = e1.max((d1 - j.d).abs());
+                e2 = e2.max((d2 - j.dd).abs());
+                s1 = s1.max(j.d.abs());
+                s2 = s2.max(j.dd.abs());
+            }
+            println!("spline law {knots:?}: min ṗ {min_rate:.2e}, FD rel ṗ {:.1e} p̈ {:.1e}", e1 / s1, e2 / s2);
+            assert!(min_rate >= 0.0);
+            assert!(e1 / s1 < 1e-9 && e2 / s2 < 1e-7);
+            assert_eq!(bps.len(), knots.len() + 2);
+            assert_eq!(l.end_s(), 130.0);
+        }
+        assert!(SplineLaw::new(0.0, 10.0, vec![1.0], "law").is_err());
+        assert!(SplineLaw::new(0.0, 10.0, vec![0.0, 0.0], "law").is_err());
+        let e = SplineLaw::new(0.0, 10.0, vec![1.0, -0.1], "bodies[0].law").unwrap_err().to_string();
+        assert!(e.contains("bodies[0].law.knots[1]"), "{e}");
+        assert!(SplineLaw::new(0.0, 0.0, vec![1.0, 1.0], "law").is_err());
     }
 }

@@ -6,8 +6,15 @@
 //! and their exact time derivatives taken in B ([`MassProps`]). [`SystemProps::aggregate`] sums
 //! them once per evaluation time.
 
+pub mod csvtable;
+pub mod hinge;
+mod interp;
 pub mod law;
 pub mod ring;
+pub mod slide;
+pub mod table;
+#[cfg(test)]
+pub(crate) mod testutil;
 
 use crate::error::CoreError;
 use crate::math::Jet;
