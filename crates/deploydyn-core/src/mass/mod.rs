@@ -7,8 +7,15 @@
 //! them once per evaluation time.
 
 pub mod bodies;
+pub mod csvtable;
+pub mod hinge;
+mod interp;
 pub mod law;
 pub mod ring;
+pub mod slide;
+pub mod table;
+#[cfg(test)]
+pub(crate) mod testutil;
 
 use crate::error::CoreError;
 use crate::math::Jet;
