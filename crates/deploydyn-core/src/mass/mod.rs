@@ -8,6 +8,7 @@
 
 pub mod law;
 pub mod ring;
+pub mod tape;
 
 use crate::error::CoreError;
 use crate::math::Jet;

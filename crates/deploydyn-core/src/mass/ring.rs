@@ -20,6 +20,7 @@
 //! moment about C1, `μṡ r_L (0, −a_z, a_y)`, to `K_r^{C1}` (eq. 23 omits it; docs/model.md).
 
 use super::law::{DrumLaw, RampShape};
+use super::tape::{hollow_cylinder_moments, paid_out, TapeSpiral};
 use super::{DeploymentState, MassProps, MassPropsProvider};
 use crate::error::CoreError;
 use crate::math::{Jet, Jet1};
@@ -58,49 +59,8 @@ pub struct DeploymentTiming {
     pub shape: RampShape,
 }
 
-/// Spiral arc length `F(φ) = (κ/2)(φ√(1+φ²) + asinh φ)` from φ = 0 (eq. 8).
-#[inline]
-pub fn spiral_arc_length(kappa: f64, phi: f64) -> f64 {
-    spiral_arc_length_sq(kappa, phi, (1.0 + phi * phi).sqrt())
-}
-
-/// [`spiral_arc_length`] for φ ≥ 0 given `sq = √(1+φ²)`: `asinh φ = ln(φ + √(1+φ²))`, exact in
-/// floating point for φ ≥ 0 (no cancellation), saving a second square root.
-#[inline]
-pub fn spiral_arc_length_sq(kappa: f64, phi: f64, sq: f64) -> f64 {
-    0.5 * kappa * (phi * sq + (phi + sq).ln())
-}
-
-/// Solve `F(φ) − F(φ_B) = L` for φ ≥ φ_B: Newton's method safeguarded by bisection on the bracket
-/// `[φ_B, φ_B + L/κ]` (F' = κ√(1+φ²) ≥ κ makes the upper end a bound). Converges to machine precision.
-pub fn solve_phi_a(kappa: f64, phi_b: f64, length: f64) -> Result<f64, CoreError> {
-    let target = spiral_arc_length(kappa, phi_b) + length;
-    let g = |phi: f64| spiral_arc_length(kappa, phi) - target;
-    let (mut lo, mut hi) = (phi_b, phi_b + length / kappa);
-    if !(g(lo) <= 0.0 && g(hi) >= 0.0) {
-        return Err(CoreError::config("antenna", "", "spiral root not bracketed", "a physical tape and drum"));
-    }
-    // Start from the area estimate: κ(φ_A² − φ_B²)/2 ≈ L.
-    let mut phi = (phi_b * phi_b + 2.0 * length / kappa).sqrt().clamp(lo, hi);
-    for _ in 0..200 {
-        let f = g(phi);
-        if f > 0.0 {
-            hi = phi;
-        } else {
-            lo = phi;
-        }
-        let fp = kappa * (1.0 + phi * phi).sqrt();
-        let mut next = phi - f / fp;
-        if !(next > lo && next < hi) {
-            next = 0.5 * (lo + hi);
-        }
-        if (next - phi).abs() <= 4.0 * f64::EPSILON * phi.abs().max(1.0) {
-            return Ok(next);
-        }
-        phi = next;
-    }
-    Ok(phi)
-}
+/// The spiral functions moved to [`super::tape`]; re-exported here for existing callers.
+pub use super::tape::{solve_phi_a, spiral_arc_length, spiral_arc_length_sq};
 
 /// The ring-antenna deployer: a [`MassPropsProvider`] for the tape (drum part plus ring part).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -145,10 +105,9 @@ pub struct RingState {
 impl RingAntenna {
     /// Build the deployer; fails on non-physical input (the full checks live in validation).
     pub fn new(params: RingAntennaParams, timing: DeploymentTiming) -> Result<Self, CoreError> {
-        let kappa = params.tape_thickness_m / TAU;
-        let phi_b = params.drum_core_radius_m / kappa;
         let length = TAU * params.ring_radius_m;
-        let phi_a = solve_phi_a(kappa, phi_b, length)?;
+        let sp = TapeSpiral::new(params.tape_thickness_m, params.drum_core_radius_m, length)?;
+        let (kappa, phi_b, phi_a) = (sp.kappa_m, sp.phi_b_rad, sp.phi_a_rad);
         let total_turn = phi_a - phi_b - TAU;
         if !(total_turn > 0.0) {
             return Err(CoreError::config(
@@ -171,7 +130,7 @@ impl RingAntenna {
             phi_b_rad: phi_b,
             phi_a_rad: phi_a,
             tape_length_m: length,
-            f_a_m: spiral_arc_length(kappa, phi_a),
+            f_a_m: sp.f_a_m,
             law,
         })
     }
@@ -193,14 +152,8 @@ impl RingAntenna {
         let kappa = self.kappa_m;
         let mu = self.params.tape_linear_density_kg_m;
         let phi_e = self.phi_a_rad - TAU - psi.v;
-        let sq = (1.0 + phi_e * phi_e).sqrt();
-        let s = Jet::new(
-            self.f_a_m - spiral_arc_length_sq(kappa, phi_e, sq),
-            kappa * sq * psi.d,
-            kappa * (sq * psi.dd - phi_e * psi.d * psi.d / sq),
-        );
+        let (s, rl) = paid_out(kappa, self.f_a_m, phi_e, psi);
         let rk = s * (1.0 / TAU);
-        let rl = Jet::new(kappa * phi_e, -kappa * psi.d, -kappa * psi.dd);
         let m_ring = s * mu;
         let m_drum = Jet::c(mu * self.tape_length_m) - m_ring;
         let axr = rk - rl + self.params.drum_center_m.x;
@@ -216,8 +169,7 @@ impl RingAntenna {
         let (md, mk, rl, rk, axr) =
             (Jet1::from(st.m_drum), Jet1::from(st.m_ring), Jet1::from(st.rl), Jet1::from(st.rk), Jet1::from(st.axr));
         // Hollow cylinder (drum tape) about its centre: transverse and axial moments per unit mass.
-        let cyl_t = (rl.sq() * 3.0 + (3.0 * r0 * r0 + b * b)) * (1.0 / 12.0);
-        let cyl_a = (rl.sq() + r0 * r0) * 0.5;
+        let (cyl_t, cyl_a) = hollow_cylinder_moments(rl, r0, b);
         // Thin band (ring) about its centre.
         let ring_t = (rk.sq() * 6.0 + (1.5 * delta * delta + b * b)) * (1.0 / 12.0);
         let ring_a = rk.sq() + 0.25 * delta * delta;
@@ -348,6 +300,41 @@ mod tests {
             let s_h = p.h_rel_dot_kgm2_s2.norm().max(1e-3);
             assert!(rel(d.h_rel_kgm2_s.y, p.h_rel_dot_kgm2_s2.y, s_h) < 1e-7, "K' at {t}");
             assert!(rel(d.h_rel_kgm2_s.z, p.h_rel_dot_kgm2_s2.z, s_h) < 1e-7, "K'z at {t}");
+        }
+    }
+
+    /// The ring's numbers are promised bit-for-bit across refactors (0.1 output): `mass_props`
+    /// of the paper ring at 11 times, every field as its exact IEEE bit pattern, recorded before
+    /// the spiral and hollow-cylinder code moved to `mass/tape.rs` (and checked then at 2000 times).
+    #[test]
+    fn paper_ring_mass_props_are_bit_identical_to_recorded_patterns() {
+        #[rustfmt::skip]
+        const RECORDED: [(f64, [u64; 34]); 11] = [
+        (-5.0, [0x402be5b8416027cf, 0x402be5deaee6903c, 0x40065160344ceca6, 0x40065160344ceca6, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x3ff9b648d035cfcb, 0xc006517ef2520cfe, 0xc006517ef2520cfe, 0xc006517ef2520cfe, 0x402ef79bf04fca3e, 0xbfe1dab35d0a56eb, 0xc006517ef2520cfe, 0xbfe1dab35d0a56eb, 0x402dff230a79dcdc, 0x0000000000000000, 0x8000000000000000, 0x8000000000000000, 0x8000000000000000, 0x0000000000000000, 0x0000000000000000, 0x8000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, ]),
+        (0.0, [0x402be5b8416027cf, 0x402be5deaee6903c, 0x40065160344ceca6, 0x40065160344ceca6, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x3ff9b648d035cfcb, 0xc006517ef2520cfe, 0xc006517ef2520cfe, 0xc006517ef2520cfe, 0x402ef79bf04fca3e, 0xbfe1dab35d0a56eb, 0xc006517ef2520cfe, 0xbfe1dab35d0a56eb, 0x402dff230a79dcdc, 0x0000000000000000, 0x8000000000000000, 0x8000000000000000, 0x8000000000000000, 0x0000000000000000, 0x0000000000000000, 0x8000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, ]),
+        (12.5, [0x402be5b8416027cf, 0x402be82349023ccf, 0x40065160344ceca6, 0x40065160344ceca6, 0x3f5ac64360ab0354, 0x0000000000000000, 0x0000000000000000, 0x3f3f2666fcc92008, 0x0000000000000000, 0x0000000000000000, 0x3ff9bc18e6f091e7, 0xc006534f6d9b63d9, 0xc006534f6d9b63d9, 0xc006534f6d9b63d9, 0x402efda2aaa333a2, 0xbfe1dab35d0a56eb, 0xc006534f6d9b63d9, 0xbfe1dab35d0a56eb, 0x402e046fc1f5edfc, 0x3f4185a254073227, 0xbf356b691a226910, 0xbf356b691a226910, 0xbf356b691a226910, 0x3f71f82f2b5dcdd0, 0x0000000000000000, 0xbf356b691a226910, 0x0000000000000000, 0x3f6f8ef5c1b9cf10, 0x0000000000000000, 0x3fb947d56ae23542, 0xbf356b691a226912, 0x0000000000000000, 0x3f9a76fb2665ca88, 0xbf18eb8597074cd4, ]),
+        (37.3, [0x402be5b8416027cf, 0x402de8732b285538, 0x40065160344ceca6, 0x40065160344ceca6, 0x3fc062fff3f95c92, 0x0000000000000000, 0x0000000000000000, 0x3f855b192c2db13c, 0x0000000000000000, 0x0000000000000000, 0x4002eee225f7b1ef, 0xc007ed28ef537761, 0xc007ed28ef537761, 0xc007ed28ef537761, 0x4033ea25b302eb67, 0xbfe1dab35d0a56eb, 0xc007ed28ef537761, 0xbfe1dab35d0a56eb, 0x4032ab71885c5b75, 0x3fc08e4fd9962acd, 0xbf9a37ffecc22db7, 0xbf9a37ffecc22db7, 0xbf9a37ffecc22db7, 0x3fe642132e1a28f8, 0x0000000000000000, 0xbf9a37ffecc22db7, 0x0000000000000000, 0x3fe21e7f37b49e45, 0x0000000000000000, 0x3ff77c819c172d9e, 0xbf9a37ffecc22db8, 0x0000000000000000, 0x3fab7d9217c7934d, 0xbf6115adbcf15a96, ]),
+        (50.0, [0x402be5b8416027cf, 0x4031605cc2c962b5, 0x40065160344ceca6, 0x40065160344ceca6, 0x3fcfd42abc38db68, 0x0000000000000000, 0x0000000000000000, 0x3f819513c47b7cfc, 0x0000000000000000, 0x0000000000000000, 0x4016ba87f605727d, 0xc00bcd6137a89def, 0xc00bcd6137a89def, 0xc00bcd6137a89def, 0x4042491fe54ccb26, 0xbfe1dab35d0a56eb, 0xc00bcd6137a89def, 0xbfe1dab35d0a56eb, 0x40400162f3984ffd, 0x3fda75a4046ff782, 0xbfa976889693e2bb, 0xbfa976889693e2bb, 0xbfa976889693e2bb, 0x400008700c328f38, 0x0000000000000000, 0xbfa976889693e2bb, 0x0000000000000000, 0x3ff9737717492090, 0x0000000000000000, 0x4000935abf30fcc7, 0xbfa976889693e2ba, 0x0000000000000000, 0x3fa99bd81dcd13fb, 0xbf5c21b93a5f2e60, ]),
+        (101.7, [0x402be5b8416027cf, 0x4044657e44aa5496, 0x40065160344ceca6, 0x40065160344ceca6, 0x3fe479fcdfd5be16, 0x0000000000000000, 0x0000000000000000, 0x3f7aeffeef939f76, 0x0000000000000000, 0x0000000000000000, 0x4053d5b1946d6993, 0xc0205131d08843ab, 0xc0205131d08843ab, 0xc0205131d08843ab, 0x4076d2ac118a7a68, 0xbfe1dab35d0a56eb, 0xc0205131d08843ab, 0xbfe1dab35d0a56eb, 0x4071ef322e10a666, 0x40059f7b457158cd, 0xbfc061971977cb45, 0xbfc061971977cb45, 0xbfc061971977cb45, 0x402785068c124900, 0x0000000000000000, 0xbfc061971977cb45, 0x0000000000000000, 0x40221d27bab5f2cd, 0x0000000000000000, 0x401a380d3b1ecf17, 0xbfc061971977cb46, 0x0000000000000000, 0x3fbdd125922df2f5, 0xbf558ccbf2dc7f91, ]),
+        (199.9, [0x402be5b8416027cf, 0x40603621b0599624, 0x40065160344ceca6, 0x40065160344ceca6, 0x3ff1d9500d1a6db6, 0x0000000000000000, 0x0000000000000000, 0x3f6a4965f4c80ffa, 0x0000000000000000, 0x0000000000000000, 0x4084dc0b01cc543d, 0xc039f035e6f5bd08, 0xc039f035e6f5bd08, 0xc039f035e6f5bd08, 0x40a6511de66dd767, 0xbfe1dab35d0a56eb, 0xc039f035e6f5bd08, 0xbfe1dab35d0a56eb, 0x40a11c59762ef324, 0x4022faa2cb039418, 0xbfcc8ee67b5d7c57, 0xbfcc8ee67b5d7c57, 0xbfcc8ee67b5d7c57, 0x4043e320b5b4efb7, 0x0000000000000000, 0xbfcc8ee67b5d7c57, 0x0000000000000000, 0x403e48f005e81562, 0x0000000000000000, 0x403459e35cfb4bf7, 0xbfcc8ee67b5d7c56, 0x0000000000000000, 0x3fc2c79e5fcdcc69, 0xbf450784c3d33ffd, ]),
+        (250.0, [0x402be5b8416027cf, 0x40679ef7ea4d53ff, 0x40065160344ceca6, 0x40065160344ceca6, 0x3ff3d0115b12f38e, 0x0000000000000000, 0x0000000000000000, 0x3f5c1f9e738e693e, 0x0000000000000000, 0x0000000000000000, 0x4093370960e48d22, 0xc042e59321d77666, 0xc042e59321d77666, 0xc042e59321d77666, 0x40b4547ab0229e11, 0xbfe1dab35d0a56eb, 0xc042e59321d77666, 0xbfe1dab35d0a56eb, 0x40af0faf0007265c, 0x4029c0a37be69b41, 0xbfcfb34ef81e527d, 0xbfcfb34ef81e527d, 0xbfcfb34ef81e527d, 0x404acf69233c2dff, 0x0000000000000000, 0xbfcfb34ef81e527d, 0x0000000000000000, 0x40445f404442872e, 0x0000000000000000, 0x403b4c694cdad038, 0xbfcfb34ef81e527d, 0x0000000000000000, 0x3fc0560f2aef3134, 0xbf367fb1f60b8767, ]),
+        (271.3, [0x402be5b8416027cf, 0x406aaa6701d2d326, 0x40065160344ceca6, 0x40065160344ceca6, 0x3feaae324f174dca, 0x0000000000000000, 0x0000000000000000, 0xbfaa483ab4d1ad6b, 0x0000000000000000, 0x0000000000000000, 0x40974da7ad227b10, 0xc045551f34a8a8ec, 0xc045551f34a8a8ec, 0xc045551f34a8a8ec, 0x40b8951a4f3efb5c, 0xbfe1dab35d0a56eb, 0xc045551f34a8a8ec, 0xbfe1dab35d0a56eb, 0x40b2c2cf8c1074fe, 0x402279679ea1a967, 0xbfc558283f45d7d5, 0xbfc558283f45d7d5, 0xbfc558283f45d7d5, 0x4043332f4e6b529b, 0x0000000000000000, 0xbfc558283f45d7d5, 0x0000000000000000, 0x403d29aacd85d082, 0x0000000000000000, 0x4033885f5f753003, 0xbfc558283f45d7d5, 0x0000000000000000, 0xbff2a10c0c8b003f, 0x3f8506955d748abd, ]),
+        (300.0, [0x402be5b8416027cf, 0x406b8c72c08ef445, 0x40065160344ceca6, 0x40065160344ceca6, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x4098896099e95f78, 0xc04609f566d8c36b, 0xc04609f566d8c36b, 0xc04609f566d8c36b, 0x40b9dd27c4b977a9, 0xbfe1dab35d0a56eb, 0xc04609f566d8c36b, 0xbfe1dab35d0a56eb, 0x40b3bbeec6593831, 0x0000000000000000, 0x8000000000000000, 0x8000000000000000, 0x8000000000000000, 0x0000000000000000, 0x0000000000000000, 0x8000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, ]),
+        (310.0, [0x402be5b8416027cf, 0x406b8c72c08ef445, 0x40065160344ceca6, 0x40065160344ceca6, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x4098896099e95f78, 0xc04609f566d8c36b, 0xc04609f566d8c36b, 0xc04609f566d8c36b, 0x40b9dd27c4b977a9, 0xbfe1dab35d0a56eb, 0xc04609f566d8c36b, 0xbfe1dab35d0a56eb, 0x40b3bbeec6593831, 0x0000000000000000, 0x8000000000000000, 0x8000000000000000, 0x8000000000000000, 0x0000000000000000, 0x0000000000000000, 0x8000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, 0x0000000000000000, ]),
+        ];
+        let r = paper_ring();
+        for (t, want) in RECORDED {
+            let p = r.mass_props(t);
+            let mut got = vec![p.mass_kg];
+            got.extend(p.first_moment_kgm.iter());
+            got.extend(p.first_moment_dot_kgm_s.iter());
+            got.extend(p.first_moment_ddot_kgm_s2.iter());
+            got.extend(p.inertia_kgm2.iter());
+            got.extend(p.inertia_dot_kgm2_s.iter());
+            got.extend(p.h_rel_kgm2_s.iter());
+            got.extend(p.h_rel_dot_kgm2_s2.iter());
+            let got: Vec<u64> = got.iter().map(|x| x.to_bits()).collect();
+            assert_eq!(got, want.to_vec(), "ring mass_props bits changed at t = {t}");
         }
     }
 }
