@@ -6,6 +6,7 @@
 //! and their exact time derivatives taken in B ([`MassProps`]). [`SystemProps::aggregate`] sums
 //! them once per evaluation time.
 
+pub mod boom;
 pub mod law;
 pub mod ring;
 pub mod tape;
