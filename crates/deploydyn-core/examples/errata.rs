@@ -32,9 +32,6 @@ struct Wrapped {
 }
 
 impl MassPropsProvider for Wrapped {
-    fn name(&self) -> &str {
-        "variant"
-    }
     fn mass_props(&self, t: f64) -> MassProps {
         let st = self.ring.state(t);
         let mut p = self.ring.props_from_state(&st);

@@ -57,9 +57,6 @@ fn regress_indefinite_inertia_mid_run_fails_cleanly_with_rows_kept() {
     #[derive(Clone)]
     struct Shrinking;
     impl MassPropsProvider for Shrinking {
-        fn name(&self) -> &str {
-            "shrinking"
-        }
         fn mass_props(&self, t: f64) -> MassProps {
             let mut p = MassProps::zero();
             // carrier J = diag(4, 4, 6); this removes 2 kg m^2/s from Jxx: indefinite after 2 s
@@ -114,9 +111,6 @@ fn regress_fixed_geometry_fast_path_matches_full_evaluation() {
     #[derive(Clone)]
     struct NotStatic;
     impl MassPropsProvider for NotStatic {
-        fn name(&self) -> &str {
-            "zero, re-evaluated"
-        }
         fn mass_props(&self, _t: f64) -> MassProps {
             MassProps::zero()
         }

@@ -805,4 +805,132 @@ mod tests {
             }
         }
     }
+
+    /// Before the start the whole tape is on the drum and the boom has zero length; after the
+    /// end the whole tape is the boom, r_L = r0; the mass is the same at every time.
+    #[test]
+    fn consistency_limits_before_start_after_end_and_mass_conservation() {
+        for (name, b) in cases() {
+            let p = b.params;
+            let (dc, n, d) = (p.drum_center_m, b.normal(), b.direction());
+            let (mu, l, m_tip) = (p.tape_linear_density_kg_m, p.length_m, p.tip_mass_kg);
+            let r_a = b.spiral.kappa_m * b.spiral.phi_a_rad;
+            for t in [-3.0, 0.0, 10.0] {
+                let st = b.state(t);
+                assert_eq!((st.s.v, st.s.d, st.s.dd), (0.0, 0.0, 0.0), "{name} t = {t}");
+                assert_eq!(st.rl.v, r_a);
+                let (cw, cb) = b.parts_from_state(&st);
+                assert_eq!((cw.mass_kg, cb.mass_kg), (mu * l, m_tip));
+                let g = b.geometry(t);
+                assert_eq!(g.root_m, g.tip_m);
+                assert!((g.root_m - (dc + n * r_a)).norm() < 1e-15);
+                let mp = b.mass_props(t);
+                assert!((mp.first_moment_kgm - (dc * (mu * l + m_tip) + n * (m_tip * r_a))).norm() < 1e-14);
+                assert_eq!(mp.first_moment_dot_kgm_s, V3::zeros());
+                assert_eq!(mp.h_rel_kgm2_s, V3::zeros());
+                assert_eq!(mp.inertia_dot_kgm2_s, Matrix3::zeros());
+                assert_eq!(b.coordinate(t), Jet::c(0.0));
+                assert_eq!(b.progress(t), 0.0);
+            }
+            for t in [130.0, 140.0] {
+                let st = b.state(t);
+                assert!((st.s.v - l).abs() < 1e-12, "{name}: s(end) − L = {:e}", st.s.v - l);
+                assert!((st.rl.v - p.drum_core_radius_m).abs() < 1e-15);
+                let (cw, cb) = b.parts_from_state(&st);
+                assert!(cw.mass_kg.abs() < 1e-12 && (cb.mass_kg - (mu * l + m_tip)).abs() < 1e-12);
+                assert!((b.tip_position_m(t) - (dc + n * p.drum_core_radius_m + d * l)).norm() < 1e-12);
+                assert!((b.deployed_length_m(t) - l).abs() < 1e-12);
+                let mp = b.mass_props(t);
+                assert_eq!(mp.h_rel_kgm2_s, V3::zeros());
+                assert_eq!(mp.first_moment_dot_kgm_s, V3::zeros());
+                assert_eq!(b.progress(t), 1.0);
+            }
+            for i in 0..300 {
+                assert_eq!(b.mass_props(-5.0 + 0.5 * i as f64).mass_kg, mu * l + m_tip);
+            }
+            // the boom only grows, and the tip moves along d away from the drum
+            let mut prev = -1.0;
+            for i in 0..=130 {
+                let s = b.deployed_length_m(i as f64);
+                assert!(s >= prev);
+                prev = s;
+            }
+        }
+    }
+
+    #[test]
+    fn carried_body_interface() {
+        let b = skewed();
+        assert_eq!(b.kind(), "boom");
+        assert_eq!(b.coordinate_name(), Some("length_m"));
+        assert_eq!(b.law(), Some(&b.law));
+        assert_eq!(b.motion_span_s(), (10.0, 130.0));
+        assert_eq!(b.breakpoints_s(), vec![10.0, 30.0, 110.0, 130.0]);
+        assert_eq!(b.static_after_s(), 130.0);
+        assert!(!b.is_static());
+        for t in [15.0, 70.0, 121.0] {
+            assert_eq!(b.coordinate(t), b.state(t).s);
+            assert_eq!(b.progress(t), b.law.progress(t).v);
+            assert!((b.progress(t) - b.state(t).psi.v / b.total_turn_rad).abs() < 1e-14);
+        }
+        // (n, d, a) right-handed, d ⊥ a exactly enough
+        let (a, d, n) = (b.axis(), b.direction(), b.normal());
+        assert!((n.cross(&d) - a).norm() < 1e-15 && a.dot(&d).abs() < 1e-15);
+    }
+
+    #[test]
+    fn rejects_non_physical_input() {
+        let good = skewed().params;
+        let law = skewed().law;
+        let bad = |f: fn(&mut TapeBoomParams)| {
+            let mut p = good;
+            f(&mut p);
+            TapeBoom::new(p, law.clone()).is_err()
+        };
+        assert!(bad(|p| p.boom_direction = p.drum_axis + V3::new(0.0, 0.0, 0.1)));
+        assert!(bad(|p| p.drum_axis = V3::zeros()));
+        assert!(bad(|p| p.tip_mass_kg = -1.0));
+        assert!(bad(|p| p.length_m = 0.0));
+        assert!(bad(|p| p.tape_thickness_m = f64::NAN));
+        assert!(bad(|p| p.drum_center_m.x = f64::INFINITY));
+        assert!(TapeBoom::new(good, law).is_ok());
+    }
+
+    /// With a = y, d = z (n = −x) the wound part (hollow cylinder, drum spin, spiral term) is the
+    /// ring's drum tape: eq. 12's m_dl terms and eq. 23's drum terms with the spiral momentum
+    /// μṡ r_L (0, −a_z, a_y) (MODEL-NOTES; mass/ring.rs), values and derivatives.
+    #[test]
+    fn wound_part_reduces_to_the_ring_drum_tape_for_a_y_d_z() {
+        let b = ring_like();
+        let p = b.params;
+        let (ax, ay, az) = (p.drum_center_m.x, p.drum_center_m.y, p.drum_center_m.z);
+        let (mu, r0, bw, jd) = (p.tape_linear_density_kg_m, p.drum_core_radius_m, p.tape_width_m, p.drum_inertia_kgm2);
+        assert_eq!(b.normal(), -V3::x());
+        for t in [12.0, 20.0, 47.5, 90.0, 118.0] {
+            let st = b.state(t);
+            let (cw, _) = b.parts_from_state(&st);
+            let md = Jet1 { v: mu * (p.length_m - st.s.v), d: -mu * st.s.d };
+            let rl = Jet1::from(st.rl);
+            let cyl_t = (rl * rl * 3.0 + (3.0 * r0 * r0 + bw * bw)) * (1.0 / 12.0);
+            let cyl_a = (rl * rl + r0 * r0) * 0.5;
+            let (ixx, iyy, izz) = (
+                md * (cyl_t + (ay * ay + az * az)),
+                md * (cyl_a + (ax * ax + az * az)),
+                md * (cyl_t + (ax * ax + ay * ay)),
+            );
+            let (ixy, ixz, iyz) = (md * (-ax * ay), md * (-ax * az), md * (-ay * az));
+            let m = |f: fn(&Jet1) -> f64| {
+                Matrix3::new(f(&ixx), f(&ixy), f(&ixz), f(&ixy), f(&iyy), f(&iyz), f(&ixz), f(&iyz), f(&izz))
+            };
+            assert!(rel_m(&cw.inertia_kgm2, &m(|j| j.v)) < 1e-14, "t = {t}");
+            assert!(rel_m(&cw.inertia_dot_kgm2_s, &m(|j| j.d)) < 1e-13, "t = {t}");
+            let psid = Jet1 { v: st.psi.d, d: st.psi.dd };
+            let spiral = Jet1 { v: mu * st.s.d, d: mu * st.s.dd } * rl; // μṡ r_L
+            let ky = (md * cyl_a + jd) * psid - spiral * az;
+            let kz = spiral * ay;
+            assert!(rel_v(&cw.h_rel_kgm2_s, &V3::new(0.0, ky.v, kz.v)) < 1e-14, "t = {t}");
+            assert!(rel_v(&cw.h_rel_dot_kgm2_s2, &V3::new(0.0, ky.d, kz.d)) < 1e-13, "t = {t}");
+            assert!(rel_v(&cw.first_moment_kgm, &(p.drum_center_m * md.v)) < 1e-14);
+        }
+    }
 }
