@@ -7,6 +7,7 @@
 //! them once per evaluation time.
 
 pub mod bodies;
+pub mod boom;
 pub mod csvtable;
 pub mod hinge;
 mod interp;
@@ -14,6 +15,7 @@ pub mod law;
 pub mod ring;
 pub mod slide;
 pub mod table;
+pub mod tape;
 #[cfg(test)]
 pub(crate) mod testutil;
 
