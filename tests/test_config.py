@@ -267,7 +267,7 @@ def test_non_finite_values_from_toml_are_refused(tmp_path):
 
 
 def test_a_table_of_the_wrong_type_and_broken_files(tmp_path):
-    with pytest.raises(dd.ConfigError, match=r"^spacecraft: 5 is a int, expected a table"):
+    with pytest.raises(dd.ConfigError, match=r"^spacecraft: 5 is a integer, expected a table"):
         dd.Scenario.from_dict({"spacecraft": 5})
     p = tmp_path / "broken.toml"
     p.write_text("[spacecraft\nmass_kg = 1\n")

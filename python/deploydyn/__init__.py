@@ -12,13 +12,12 @@ its validation (:class:`Scenario`, :class:`ConfigError`), the API (:func:`simula
 
 from __future__ import annotations
 
-from . import _core
-from .api import COLUMNS, Result, simulate, simulate_batch
+from ._version import __version__
+from .api import simulate, simulate_batch
 from .config import ConfigError, Scenario
 from .io import ResultsError, load_results
+from .results import COLUMNS, Result
 from .sweeps import load_sweep
-
-__version__: str = _core.version()
 
 __all__ = [
     "COLUMNS",

@@ -42,7 +42,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .api import Result
+    from .results import Result
 
 __all__ = [
     "AEM_NAME",
@@ -223,7 +223,7 @@ def write_aem(
     if not (np.all(np.isfinite(q)) and np.all(np.isfinite(w_deg))):
         raise ValueError("write_aem: non-finite attitude or rate in the result")
 
-    from . import __version__
+    from ._version import __version__
 
     lines = [
         "CCSDS_AEM_VERS = 2.0",

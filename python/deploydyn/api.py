@@ -5,6 +5,7 @@
     res.t, res["wy_rad_s"], res.summary["max_dKN_kgm2_s"]
 
 Arrays are time-major: ``res.data`` has shape (n_rows, n_columns), one row per output time.
+:class:`Result` and :data:`COLUMNS` are defined in :mod:`deploydyn.results` (re-exported here).
 """
 
 from __future__ import annotations
@@ -18,13 +19,11 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from ._version import __version__
 from .config import DEFAULT_MAX_ROWS, ConfigError, Scenario
+from .results import COLUMNS, Result
 
 __all__ = ["COLUMNS", "Result", "simulate", "simulate_batch", "as_scenario"]
-
-#: The output columns, in order (the header of ``timeseries.csv``); defined once, in the core
-#: (``deploydyn_core::sim::COLUMNS``). The tests compare it with the contract of the issue.
-COLUMNS: tuple[str, ...] = tuple(_core.COLUMNS)
 
 
 def as_scenario(scenario: Scenario | Mapping[str, Any] | str | os.PathLike[str]) -> Scenario:
@@ -73,8 +72,6 @@ def _summary(
 ) -> dict:
     """summary.json: version and status first, then the core's fields, then the scenario
     (decoded from ``scenario_json`` when the caller already has it)."""
-    from . import __version__
-
     core = _clean(dict(core_summary))
     out: dict[str, Any] = {
         "deploydyn_version": __version__,
@@ -90,106 +87,6 @@ def _summary(
     else:
         out["scenario"] = scenario.to_dict() if scenario is not None else None
     return out
-
-
-class Result:
-    """The outcome of one run.
-
-    Attributes: ``t`` (output times, s), ``data`` (n_rows x n_columns, float64), ``columns``,
-    ``summary`` (the ``summary.json`` fields), ``scenario``, ``status`` ("ok" | "inaccurate" |
-    "failed"), ``success``, ``message``, ``nfev``. ``res["wy_rad_s"]`` gives one column.
-    """
-
-    def __init__(
-        self,
-        columns: Iterable[str],
-        data: Any,
-        summary: Mapping[str, Any],
-        scenario: Scenario | None,
-    ) -> None:
-        self._columns = tuple(columns)
-        arr = np.asarray(data, dtype=np.float64)
-        if arr.ndim != 2 or arr.shape[1] != len(self._columns):
-            arr = arr.reshape(-1, len(self._columns)) if arr.size else np.zeros((0, len(self._columns)))
-        arr.setflags(write=False)
-        self._data = arr
-        self._index = {c: i for i, c in enumerate(self._columns)}
-        self._summary = dict(summary)
-        self._scenario = scenario
-
-    # -- arrays ----------------------------------------------------------------------------
-    @property
-    def columns(self) -> list[str]:
-        return list(self._columns)
-
-    @property
-    def data(self) -> np.ndarray:
-        """All outputs, shape (n_rows, n_columns), read-only."""
-        return self._data
-
-    @property
-    def t(self) -> np.ndarray:
-        """Output times [s]."""
-        return self._data[:, 0]
-
-    def __getitem__(self, column: str) -> np.ndarray:
-        try:
-            return self._data[:, self._index[column]]
-        except KeyError:
-            import difflib
-
-            close = difflib.get_close_matches(str(column), self._columns, n=1)
-            hint = f"; did you mean '{close[0]}'?" if close else ""
-            raise KeyError(f"no column {column!r}{hint}") from None
-
-    def __contains__(self, column: object) -> bool:
-        return column in self._index
-
-    def __len__(self) -> int:
-        return int(self._data.shape[0])
-
-    def keys(self) -> list[str]:
-        return self.columns
-
-    # -- run information -------------------------------------------------------------------
-    @property
-    def summary(self) -> dict[str, Any]:
-        return self._summary
-
-    @property
-    def scenario(self) -> Scenario | None:
-        return self._scenario
-
-    @property
-    def status(self) -> str:
-        return str(self._summary.get("status", "failed"))
-
-    @property
-    def success(self) -> bool:
-        """True when the integration reached t_end_s (status "ok" or "inaccurate")."""
-        return self.status in ("ok", "inaccurate")
-
-    @property
-    def message(self) -> str | None:
-        return self._summary.get("message")
-
-    @property
-    def nfev(self) -> int:
-        """Number of right-hand-side evaluations."""
-        return int(self._summary.get("rhs_evals") or 0)
-
-    # -- output ----------------------------------------------------------------------------
-    def to_csv(self, path: str | os.PathLike[str]) -> None:
-        """Write ``timeseries.csv`` (header = columns, full double precision)."""
-        from .io import write_csv
-
-        write_csv(self, path)
-
-    def __repr__(self) -> str:
-        return (
-            f"Result(status={self.status!r}, rows={len(self)}, "
-            f"t_end={float(self.t[-1]) if len(self) else float('nan'):g} s, nfev={self.nfev})"
-        )
 
 
 def _result(raw: Mapping[str, Any], scenario: Scenario | None) -> Result:

@@ -40,7 +40,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _build_parser() -> argparse.ArgumentParser:
-    from . import __version__
+    from ._version import __version__
 
     p = _Parser(
         prog="deploydyn",
@@ -97,15 +97,11 @@ def _err(message: str) -> None:
 
 
 def _load_scenario(path: str | None, sets: Sequence[str]) -> Any:
-    from .config import ConfigError, Scenario, parse_set_value
+    from .config import Scenario
+    from .keypath import parse_assignment
 
     sc = Scenario.paper() if path is None else Scenario.from_toml(path)
-    changes: dict[str, Any] = {}
-    for item in sets:
-        if "=" not in item:
-            raise ConfigError(item, message=f"--set {item!r}: expected KEY.PATH=VALUE")
-        key, _, raw = item.partition("=")
-        changes[key.strip()] = parse_set_value(raw.strip())
+    changes: dict[str, Any] = dict(parse_assignment(item) for item in sets)
     return sc.with_changes(changes) if changes else sc
 
 
@@ -275,10 +271,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         for s, h in old.items():
             signal.signal(s, h)
-
-
-def _entry() -> NoReturn:  # pragma: no cover - console script wrapper
-    sys.exit(main())
 
 
 if __name__ == "__main__":  # pragma: no cover

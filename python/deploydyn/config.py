@@ -18,13 +18,19 @@ import datetime as _dt
 import functools
 import json
 import math
-import numbers
 import os
-import re
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
+
+from . import keypath
+from ._util import fmt_num as _fmt_num
+from ._util import is_number as _is_number
+from ._util import suggest as _suggest
+from ._util import type_name as _type_name
+from .errors import ConfigError
+from .keypath import parse_set_value  # noqa: F401 - re-exported (deploydyn.config.parse_set_value)
 
 __all__ = [
     "ConfigError",
@@ -47,79 +53,12 @@ _SYMMETRY_RTOL = 1e-9  # relative tolerance of the symmetry check of a full iner
 _TRIANGLE_RTOL = 1e-12  # relative slack allowed in the triangle inequalities (flat bodies)
 
 
-# --------------------------------------------------------------------------------------------
-# The error type
-# --------------------------------------------------------------------------------------------
-_NO_VALUE = object()
-
-
-def _short_repr(value: Any, limit: int = 120) -> str:
-    if type(value).__module__ == "numpy" and hasattr(value, "tolist"):
-        value = value.tolist()  # 1.0, not np.float64(1.0)
-    text = repr(value)
-    text = " ".join(text.split())  # one line, always
-    if len(text) > limit:
-        text = text[: limit - 3] + "..."
-    return text
-
-
-class ConfigError(ValueError):
-    """An invalid scenario value.
-
-    The message is one line, ``<key.path>: <value!r> <problem>; allowed: <what>``; the key path
-    is also available as :attr:`key` (and the offending value as :attr:`value`).
-    """
-
-    def __init__(
-        self,
-        key: str,
-        value: Any = _NO_VALUE,
-        problem: str = "",
-        allowed: str = "",
-        *,
-        message: str | None = None,
-    ) -> None:
-        self.key = key
-        self.value = None if value is _NO_VALUE else value
-        self.problem = problem
-        self.allowed = allowed
-        if message is None:
-            parts = [f"{key}:"]
-            if value is not _NO_VALUE:
-                parts.append(_short_repr(value))
-            if problem:
-                parts.append(problem)
-            message = " ".join(parts)
-            if allowed:
-                message += f"; allowed: {allowed}"
-        self.message = " ".join(str(message).split())
-        super().__init__(self.message)
-
-    @classmethod
-    def from_message(cls, message: str) -> ConfigError:
-        """Wrap a ``"key.path: ..."`` message (e.g. a ``ValueError`` from the Rust core)."""
-        text = " ".join(str(message).split())
-        m = re.match(r"^([A-Za-z_][\w.\[\]]*):\s", text)
-        key = m.group(1) if m else "scenario"
-        return cls(key, message=text)
-
-    def __reduce__(self):  # keep the exception picklable (multiprocessing, pytest-xdist)
-        return (_rebuild_config_error, (self.key, self.message))
-
-
-def _rebuild_config_error(key: str, message: str) -> ConfigError:
-    return ConfigError(key, message=message)
+# The error type (ConfigError) is in deploydyn.errors; it is re-exported here.
 
 
 # --------------------------------------------------------------------------------------------
 # The schema
 # --------------------------------------------------------------------------------------------
-def _fmt_num(x: float) -> str:
-    if float(x).is_integer() and abs(x) < 1e15:
-        return str(int(x))
-    return repr(float(x))
-
-
 @dataclass(frozen=True)
 class Key:
     """One scenario key: its kind, its allowed range, its unit and a one-line description."""
@@ -261,41 +200,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
 }
 TABLES: tuple[str, ...] = tuple(SCHEMA)
 
-#: Tables that the TOML file may leave out entirely (filled from the paper scenario), except
-#: ``antenna``, whose absence means a rigid body.
-_ALWAYS_FILLED = ("spacecraft", "orbit", "initial", "simulation", "torque")
-
-
 # --------------------------------------------------------------------------------------------
 # Value checks
 # --------------------------------------------------------------------------------------------
-def _suggest(name: str, candidates: Sequence[str]) -> str:
-    import difflib
-
-    close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.5)
-    return f" (did you mean '{close[0]}'?)" if close else ""
-
-
-def _type_name(v: Any) -> str:
-    if isinstance(v, bool):
-        return "bool"
-    if isinstance(v, str):
-        return "string"
-    if isinstance(v, Mapping):
-        return "table"
-    if isinstance(v, (list, tuple)):
-        return "array"
-    if v is None:
-        return "null"
-    return type(v).__name__
-
-
-def _is_number(v: Any) -> bool:
-    if isinstance(v, bool) or type(v).__name__ == "bool_":
-        return False
-    return isinstance(v, numbers.Real)
-
-
 def _as_list(v: Any) -> list | None:
     """A list for list-likes (list, tuple, numpy array); None otherwise."""
     if isinstance(v, (list, tuple)):
@@ -694,62 +601,7 @@ def _check_limits(sc: Mapping[str, Any], max_rows: int) -> None:
             )
 
 
-# --------------------------------------------------------------------------------------------
-# Dotted paths for with_changes / --set
-# --------------------------------------------------------------------------------------------
-_PATH_RE = re.compile(r"^([A-Za-z_][\w-]*)(?:\.([A-Za-z_][\w-]*))?((?:\[\s*\d+\s*\])*)$")
-
-
-def _parse_path(path: str) -> tuple[str, str | None, list[int]]:
-    m = _PATH_RE.match(path.strip()) if isinstance(path, str) else None
-    if not m:
-        raise ConfigError(
-            str(path), message=f"{path}: is not a key path; allowed: table.key or table.key[index]"
-        )
-    idx = [int(x) for x in re.findall(r"\d+", m.group(3) or "")]
-    if idx and m.group(2) is None:
-        raise ConfigError(path, message=f"{path}: an index needs a key; allowed: table.key[index]")
-    return m.group(1), m.group(2), idx
-
-
-def _apply_change(d: dict[str, Any], path: str, value: Any) -> None:
-    table, key, idx = _parse_path(path)
-    if key is None:
-        d[table] = copy.deepcopy(value)
-        return
-    tab = d.get(table)
-    if tab is None:
-        tab = d[table] = {}
-    elif not isinstance(tab, dict):
-        raise ConfigError(table, tab, "is not a table", "a table of keys")
-    if not idx:
-        tab[key] = copy.deepcopy(value)
-        return
-    if key not in tab:
-        raise ConfigError(f"{table}.{key}", message=f"{path}: cannot index the missing key {table}.{key}")
-    target = tab[key] = copy.deepcopy(tab[key])
-    where = f"{table}.{key}"
-    for depth, i in enumerate(idx):
-        items = _as_list(target)
-        if items is None or not isinstance(target, list):
-            raise ConfigError(where, target, "is not an array", "an index into an array")
-        if not 0 <= i < len(target):
-            raise ConfigError(
-                f"{where}[{i}]", message=f"{where}[{i}]: index {i} is out of range; allowed: 0..{len(target) - 1}"
-            )
-        if depth == len(idx) - 1:
-            target[i] = copy.deepcopy(value)
-        else:
-            target = target[i]
-        where += f"[{i}]"
-
-
-def parse_set_value(text: str) -> Any:
-    """Parse the value of ``--set key=value``: a TOML value, else the bare text as a string."""
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text
+# Dotted paths for get / with_changes / --set are parsed and applied by deploydyn.keypath.
 
 
 # --------------------------------------------------------------------------------------------
@@ -847,15 +699,7 @@ class Scenario:
 
     def get(self, path: str) -> Any:
         """Value at a dotted path, e.g. ``sc.get("simulation.method")``."""
-        table, key, idx = _parse_path(path)
-        v: Any = self._d.get(table)
-        if key is not None:
-            if not isinstance(v, Mapping) or key not in v:
-                raise KeyError(path)
-            v = v[key]
-        for i in idx:
-            v = v[i]
-        return copy.deepcopy(v)
+        return copy.deepcopy(keypath.get(self._d, path))
 
     def __getitem__(self, table: str) -> Any:
         return copy.deepcopy(self._d[table])
@@ -873,7 +717,7 @@ class Scenario:
         items = dict(changes or {})
         items.update(kw)
         for path, value in items.items():
-            _apply_change(d, path, value)
+            keypath.assign(d, path, value)
         return Scenario.from_dict(d)
 
     def check_limits(self, max_rows: int = DEFAULT_MAX_ROWS) -> None:

@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from .api import COLUMNS, Result
 from .config import ConfigError, Scenario, output_rows
+from .results import COLUMNS, Result, write_csv
 
 __all__ = [
     "ResultsError",
@@ -57,17 +57,6 @@ class OutputExistsError(ValueError):
 # --------------------------------------------------------------------------------------------
 # Writing
 # --------------------------------------------------------------------------------------------
-def write_csv(result: Result, path: str | os.PathLike[str]) -> None:
-    """One row per output time, the contract header, every value with repr precision."""
-    data = result.data
-    with open(path, "w", encoding="ascii", newline="\n") as fh:
-        fh.write(",".join(result.columns) + "\n")
-        chunk = 4096
-        for start in range(0, data.shape[0], chunk):
-            rows = data[start : start + chunk].tolist()
-            fh.write("".join(",".join(map(repr, row)) + "\n" for row in rows))
-
-
 def _json_safe(v: Any) -> Any:
     if isinstance(v, dict):
         return {str(k): _json_safe(x) for k, x in v.items()}

@@ -16,6 +16,10 @@ Two tables:
 Rows are written with ``INSERT OR IGNORE`` (a chunk that Dask computed twice adds nothing) and
 committed once per chunk, so an interrupted sweep keeps every completed chunk and a rerun skips
 the ``run_id`` s already present.
+
+Decimated time series (``metrics.timeseries_every_s > 0``) are ``DIR/timeseries/run_<id>.npz``.
+:func:`load_sweep` and :func:`load_timeseries` read a sweep directory back (pandas is imported
+only by :func:`load_sweep`); ``deploydyn.sweeps`` re-exports both.
 """
 
 from __future__ import annotations
@@ -28,20 +32,29 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from .errors import SweepError
+
 __all__ = [
     "LEDGER_NAME",
     "METRICS",
     "METRIC_DOCS",
     "SCHEMA_VERSION",
+    "TIMESERIES_DIR",
     "Ledger",
     "LedgerError",
     "ledger_path",
+    "load_sweep",
+    "load_timeseries",
     "metrics_from_summary",
     "quote_ident",
     "read_meta",
 ]
 
 LEDGER_NAME = "sweep.sqlite"
+#: Folder of the decimated time series, ``run_<id>.npz`` each.
+TIMESERIES_DIR = "timeseries"
 SCHEMA_VERSION = "1"
 
 #: Metric columns of ``runs``, in order, with their SQL type and meaning.
@@ -247,3 +260,75 @@ class Ledger:
             before = self._con.total_changes
             self._con.executemany(self._insert, rows)
             return self._con.total_changes - before
+
+
+# --------------------------------------------------------------------------------------------
+# Reading the ledger back
+# --------------------------------------------------------------------------------------------
+def _read_ledger(
+    directory: str | os.PathLike[str],
+) -> tuple[dict[str, str], list[str], list[tuple[Any, ...]], dict[str, str]]:
+    d = Path(directory)
+    try:
+        meta = read_meta(d)
+    except LedgerError as e:
+        raise SweepError(str(d), message=str(e)) from None
+    if meta is None:
+        raise SweepError(
+            str(d),
+            message=f"{d}: no sweep ledger ({LEDGER_NAME}) here; allowed: a directory written by deploydyn sweep",
+        )
+    con = sqlite3.connect(f"file:{ledger_path(d)}?mode=ro", uri=True, timeout=30.0)
+    try:
+        cur = con.execute("SELECT * FROM runs ORDER BY run_id")
+        names = [c[0] for c in cur.description]
+        rows = cur.fetchall()
+        types = {str(r[1]): str(r[2]).upper() for r in con.execute("PRAGMA table_info(runs)")}
+    finally:
+        con.close()
+    return meta, names, rows, types
+
+
+def load_sweep(directory: str | os.PathLike[str]) -> Any:
+    """The ledger of a sweep as a pandas DataFrame, one row per run, sorted by ``run_id``.
+
+    Columns: ``run_id`` (int64), the varied keys (float64, or string for a string key), the
+    metrics (float64; ``rhs_evals`` Int64), ``status`` and ``error`` (string; error is <NA>
+    when a run has no message). ``df.attrs`` holds the mode, the parameters and the sweep file.
+    """
+    import pandas as pd
+
+    meta, names, rows, types = _read_ledger(directory)
+    cols = list(zip(*rows, strict=True)) if rows else [() for _ in names]
+    data: dict[str, Any] = {}
+    for name, values in zip(names, cols, strict=True):
+        t = types.get(name, "")
+        if name == "run_id":
+            data[name] = pd.Series(np.asarray(values, dtype=np.int64), dtype="int64")
+        elif t == "INTEGER":
+            data[name] = pd.Series(list(values), dtype="Int64")
+        elif t == "REAL":
+            data[name] = pd.Series(np.asarray([np.nan if v is None else v for v in values], dtype=np.float64))
+        else:
+            data[name] = pd.Series(list(values), dtype="string")
+    df = pd.DataFrame(data, columns=names)
+    df.attrs = {
+        "mode": meta.get("mode", ""),
+        "parameters": [p["key"] for p in json.loads(meta.get("parameters", "[]"))],
+        "n_runs": int(meta.get("n_runs", "0") or 0),
+        "deploydyn_version": meta.get("deploydyn_version", ""),
+        "sweep_sha256": meta.get("sweep_sha256", ""),
+    }
+    return df
+
+
+def load_timeseries(directory: str | os.PathLike[str], run_id: int) -> dict[str, np.ndarray]:
+    """The decimated time series of one run (``DIR/timeseries/run_<id>.npz``): column -> array."""
+    p = Path(directory) / TIMESERIES_DIR / f"run_{int(run_id)}.npz"
+    if not p.is_file():
+        raise SweepError(
+            str(p),
+            message=f"{p}: no time series for run {run_id} (metrics.timeseries_every_s = 0, or the run is not done)",
+        )
+    with np.load(p, allow_pickle=False) as z:
+        return {k: z[k] for k in z.files}

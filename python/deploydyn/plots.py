@@ -16,7 +16,7 @@ import numpy as np
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-    from .api import Result
+    from .results import Result
 
 __all__ = [
     "FIGURES",

@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .api import Result
+    from .results import Result
 
 __all__ = ["REPORT_NAME", "N_FRAMES", "write_report", "report_html", "spacecraft_geometry"]
 
@@ -593,7 +593,7 @@ def report_html(result: Result, *, wall_s: float | None = None) -> str:
     import plotly.io as pio
     from plotly.offline import get_plotlyjs
 
-    from . import __version__
+    from ._version import __version__
 
     s = result.summary
     rigid = _rigid(result)
