@@ -4,7 +4,11 @@ use deploydyn_core::{run, ScenarioSpec};
 fn main() {
     let mut spec = ScenarioSpec::paper();
     if let Some(m) = std::env::args().nth(1) {
-        spec.simulation.method = if m == "dop853" { deploydyn_core::scenario::Method::Dop853 } else { deploydyn_core::scenario::Method::Rk4 };
+        spec.simulation.method = if m == "dop853" {
+            deploydyn_core::scenario::Method::Dop853
+        } else {
+            deploydyn_core::scenario::Method::Rk4
+        };
     }
     if let Some(r) = std::env::args().nth(2) {
         spec.simulation.rtol = r.parse().unwrap();

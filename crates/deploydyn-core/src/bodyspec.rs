@@ -3,8 +3,12 @@
 
 use crate::error::CoreError;
 use crate::mass::bodies::{Body, NamedBody};
-use crate::mass::law::{Law, RampLaw, RampShape};
+use crate::mass::boom::{TapeBoom, TapeBoomParams};
+use crate::mass::hinge::{Hinge, RigidBody};
+use crate::mass::law::{Law, RampLaw, RampShape, SplineLaw, TableLaw};
 use crate::mass::ring::{DeploymentTiming, RingAntenna, RingAntennaParams};
+use crate::mass::slide::Slide;
+use crate::mass::table::TableBody;
 use crate::scenario::InertiaSpec;
 use crate::schema::{self, fmt_val};
 use nalgebra::Vector3;
@@ -192,7 +196,13 @@ impl Ctx<'_> {
         }
         Ok(u / n)
     }
-    fn err(&self, key: &str, value: impl std::fmt::Display, problem: impl Into<String>, allowed: impl Into<String>) -> CoreError {
+    fn err(
+        &self,
+        key: &str,
+        value: impl std::fmt::Display,
+        problem: impl Into<String>,
+        allowed: impl Into<String>,
+    ) -> CoreError {
         CoreError::config(self.shown(key), value, problem, allowed)
     }
 }
@@ -268,12 +278,48 @@ pub(crate) fn build_law(c: &Ctx, l: &LawSpec, t_end_s: f64, base_dir: Option<&st
             let shape = if l.shape == LawShape::Septic { RampShape::Septic } else { RampShape::Cycloidal };
             Ok(Law::Ramp(RampLaw { start_s: l.start_s, duration_s: duration, ramp_s: ramp, shape }))
         }
-        LawShape::Table | LawShape::Spline => Err(c.err(
-            "law.shape",
-            format!("\"{}\"", shape_name(l.shape)),
-            "is not available in this build",
-            "\"septic\" | \"cycloidal\"",
-        )),
+        LawShape::Table => {
+            for (k, given) in
+                [("duration_s", l.duration_s.is_some()), ("ramp_s", l.ramp_s.is_some()), ("knots", l.knots.is_some())]
+            {
+                if given {
+                    return Err(no_effect(k, "table"));
+                }
+            }
+            let file = l.file.as_deref().ok_or_else(|| {
+                c.err(
+                    "law.file",
+                    "(missing)",
+                    "is required with shape = \"table\"",
+                    schema::allowed("bodies.*.law.file"),
+                )
+            })?;
+            let path = resolve(base_dir, file);
+            Ok(Law::Table(TableLaw::from_csv(&path, &c.shown("law.file"), l.start_s)?))
+        }
+        LawShape::Spline => {
+            for (k, given) in [("ramp_s", l.ramp_s.is_some()), ("file", l.file.is_some())] {
+                if given {
+                    return Err(no_effect(k, "spline"));
+                }
+            }
+            let duration = l.duration_s.ok_or_else(|| {
+                c.err("law.duration_s", "(missing)", "is required", schema::allowed("bodies.*.law.duration_s"))
+            })?;
+            c.f("law.duration_s", duration)?;
+            let knots = l.knots.clone().ok_or_else(|| {
+                c.err(
+                    "law.knots",
+                    "(missing)",
+                    "is required with shape = \"spline\"",
+                    schema::allowed("bodies.*.law.knots"),
+                )
+            })?;
+            for (i, k) in knots.iter().enumerate() {
+                schema::check("bodies.*.law.knots", &format!("{}[{i}]", c.shown("law.knots")), *k)?;
+            }
+            Ok(Law::Spline(SplineLaw::new(l.start_s, duration, knots, &c.shown("law"))?))
+        }
     }
 }
 
@@ -355,17 +401,106 @@ impl BodySpec {
                 };
                 Body::Ring(build_ring(params, law, &c.shown("ring_radius_m"))?)
             }
-            other => {
-                return Err(c.err(
-                    "kind",
-                    format!("\"{}\"", other.kind()),
-                    "is not available in this build",
-                    "\"ring\"",
-                ))
+            BodySpec::Boom(b) => {
+                check_tape(
+                    &c,
+                    b.tape_linear_density_kg_m,
+                    b.tape_thickness_m,
+                    b.tape_width_m,
+                    b.drum_core_radius_m,
+                    b.drum_inertia_kgm2,
+                    &b.drum_center_m,
+                )?;
+                c.f("length_m", b.length_m)?;
+                c.f("tip_mass_kg", b.tip_mass_kg)?;
+                let a = c.unit("drum_axis", &b.drum_axis)?;
+                let d = c.unit("boom_direction", &b.boom_direction)?;
+                if a.dot(&d).abs() > 1e-9 {
+                    return Err(c.err(
+                        "boom_direction",
+                        format!("{:?}", b.boom_direction),
+                        format!("is not perpendicular to drum_axis (cosine {:.3e} after normalising)", a.dot(&d)),
+                        "a unit vector perpendicular to drum_axis (|cos| <= 1e-9)",
+                    ));
+                }
+                let law = build_law(&c, &b.law, t_end_s, base_dir)?;
+                let params = TapeBoomParams {
+                    tape_linear_density_kg_m: b.tape_linear_density_kg_m,
+                    tape_thickness_m: b.tape_thickness_m,
+                    tape_width_m: b.tape_width_m,
+                    drum_core_radius_m: b.drum_core_radius_m,
+                    drum_inertia_kgm2: b.drum_inertia_kgm2,
+                    drum_center_m: Vector3::from(b.drum_center_m),
+                    drum_axis: a,
+                    boom_direction: d,
+                    length_m: b.length_m,
+                    tip_mass_kg: b.tip_mass_kg,
+                };
+                Body::Boom(TapeBoom::new(params, law).map_err(|e| rename(e, &c))?)
+            }
+            BodySpec::Hinge(b) => {
+                let rb = rigid(&c, b.mass_kg, &b.inertia_kgm2, &b.cm_m)?;
+                c.vec("hinge_point_m", &b.hinge_point_m)?;
+                let e = c.unit("hinge_axis", &b.hinge_axis)?;
+                c.f("angle_deg", b.angle_deg)?;
+                if let Some(sz) = &b.size_m {
+                    c.vec("size_m", sz)?;
+                }
+                let law = build_law(&c, &b.law, t_end_s, base_dir)?;
+                Body::Hinge(Hinge::new(
+                    rb,
+                    Vector3::from(b.hinge_point_m),
+                    e,
+                    b.angle_deg.to_radians(),
+                    law,
+                    &c.shown(""),
+                )?)
+            }
+            BodySpec::Slide(b) => {
+                let rb = rigid(&c, b.mass_kg, &b.inertia_kgm2, &b.cm_m)?;
+                let d = c.unit("direction", &b.direction)?;
+                c.f("distance_m", b.distance_m)?;
+                if let Some(sz) = &b.size_m {
+                    c.vec("size_m", sz)?;
+                }
+                let law = build_law(&c, &b.law, t_end_s, base_dir)?;
+                Body::Slide(Slide::new(rb, d, b.distance_m, law, &c.shown(""))?)
+            }
+            BodySpec::Table(b) => {
+                c.f("mass_kg", b.mass_kg)?;
+                let path = resolve(base_dir, &b.file);
+                Body::Table(TableBody::from_csv(&path, &c.shown("file"), b.mass_kg)?)
             }
         };
         Ok(NamedBody { name: self.name().to_string(), body })
     }
+}
+
+/// A relative path against the scenario's directory.
+fn resolve(base_dir: Option<&str>, file: &str) -> std::path::PathBuf {
+    let p = std::path::Path::new(file);
+    match base_dir {
+        Some(d) if p.is_relative() => std::path::Path::new(d).join(p),
+        _ => p.to_path_buf(),
+    }
+}
+
+/// Provider errors name keys `boom.<field>`; show them as `bodies.<name>.<field>`.
+fn rename(e: CoreError, c: &Ctx) -> CoreError {
+    match e {
+        CoreError::Config { key, value, problem, allowed } => {
+            let field = key.rsplit('.').next().unwrap_or(&key).to_string();
+            CoreError::Config { key: c.shown(&field), value, problem, allowed }
+        }
+        other => other,
+    }
+}
+
+fn rigid(c: &Ctx, mass_kg: f64, inertia: &InertiaSpec, cm: &[f64; 3]) -> Result<RigidBody, CoreError> {
+    c.f("mass_kg", mass_kg)?;
+    c.vec("cm_m", cm)?;
+    let j = crate::scenario::check_inertia(&c.shown("inertia_kgm2"), "bodies.*.inertia_kgm2", inertia, true)?;
+    Ok(RigidBody { mass_kg, inertia_kgm2: j, cm_m: Vector3::from(*cm) })
 }
 
 /// Build a ring with the spiral solvability checks; `rk_key` names the radius in messages.

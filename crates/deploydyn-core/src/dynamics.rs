@@ -256,4 +256,3 @@ impl<P: MassPropsProvider> OdeSystem<STATE_DIM_IMPULSE> for AttitudeDynamics<P> 
         Ok(())
     }
 }
-

@@ -10,7 +10,7 @@ use crate::error::CoreError;
 use crate::mass::bodies::{Bodies, Body, NamedBody};
 use crate::mass::law::RampShape;
 use crate::mass::ring::{DeploymentTiming, RingAntenna, RingAntennaParams};
-use crate::mass::{Carrier, CarriedBody};
+use crate::mass::{CarriedBody, Carrier};
 use crate::schema::{self, fmt_val};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use serde::{Deserialize, Serialize};
@@ -283,7 +283,12 @@ fn vec_bounded(path: &str, v: &[f64], limit: f64) -> Result<(), CoreError> {
 
 /// Check an inertia given as moments or a tensor: finite, symmetric, positive definite, and
 /// satisfying the triangle inequalities of a physical body. `shown` names the key.
-pub fn check_inertia(shown: &str, schema_path: &str, inertia: &InertiaSpec, allow_flat: bool) -> Result<Matrix3<f64>, CoreError> {
+pub fn check_inertia(
+    shown: &str,
+    schema_path: &str,
+    inertia: &InertiaSpec,
+    allow_flat: bool,
+) -> Result<Matrix3<f64>, CoreError> {
     let allowed = schema::allowed(schema_path);
     let text = match inertia {
         InertiaSpec::Principal(d) => format!("{d:?}"),
@@ -516,12 +521,8 @@ impl ScenarioSpec {
             drum_inertia_kgm2: a.drum_inertia_kgm2,
             drum_center_m: Vector3::from(a.drum_center_m),
         };
-        let timing = DeploymentTiming {
-            start_s: d.start_s,
-            duration_s: d.duration_s,
-            ramp_s: d.ramp_s,
-            shape: d.ramp_shape,
-        };
+        let timing =
+            DeploymentTiming { start_s: d.start_s, duration_s: d.duration_s, ramp_s: d.ramp_s, shape: d.ramp_shape };
         crate::bodyspec::build_ring(params, crate::bodyspec::deployment_law(&timing), "antenna.ring_radius_m").map(Some)
     }
 
@@ -668,7 +669,22 @@ impl ScenarioSpec {
             }
         }
         let bodies = self.bodies()?;
-        // The carrier plus every body must stay a physical rigid system at the start.
+        let j_carrier = sc.inertia_kgm2.matrix();
+        for nb in &bodies.items {
+            if let Body::Table(tb) = &nb.body {
+                if let Some(f) = tb.min_eigen_check(&j_carrier) {
+                    return Err(CoreError::config(
+                        format!("bodies.{}.file", nb.name),
+                        format!("row {} (t = {} s)", f.row, fmt_val(f.t_s)),
+                        format!(
+                            "gives, with the carrier, an inertia about C1 that is not positive definite (smallest eigenvalue {})",
+                            fmt_val(f.min_eigenvalue_kgm2)
+                        ),
+                        "table inertias that keep carrier + table positive definite at every row",
+                    ));
+                }
+            }
+        }
         let mut warnings = vec![];
         for nb in &bodies.items {
             let (start, end) = nb.body.motion_span_s();

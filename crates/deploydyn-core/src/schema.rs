@@ -311,9 +311,7 @@ pub const KEYS: &[KeyDoc] = &[
     k("output.capture_deg", Float, "deg", "zenith angle below which the last orbit counts as captured")
         .gt(0.0)
         .lt(90.0),
-    k("bodies.*.name", Name, "", "unique body name, used in column names and key paths")
-        .kinds(BODY_KINDS)
-        .req(),
+    k("bodies.*.name", Name, "", "unique body name, used in column names and key paths").kinds(BODY_KINDS).req(),
     k("bodies.*.kind", Enum, "", "kind of carried body").choices(BODY_KINDS).kinds(BODY_KINDS).req(),
     k("bodies.*.tape_linear_density_kg_m", Float, "kg/m", "tape mass per length").gt(0.0).le(1e3).kinds(TAPE).req(),
     k("bodies.*.tape_thickness_m", Float, "m", "tape thickness")
@@ -361,16 +359,15 @@ pub const KEYS: &[KeyDoc] = &[
         .kinds(HINGE)
         .req(),
     k("bodies.*.direction", Vec3, "", "slide direction, unit vector in B (normalised on input)").kinds(SLIDE).req(),
-    k("bodies.*.distance_m", Float, "m", "total travel along direction").ge(-MAX_LENGTH_M).le(MAX_LENGTH_M).kinds(SLIDE).req(),
+    k("bodies.*.distance_m", Float, "m", "total travel along direction")
+        .ge(-MAX_LENGTH_M)
+        .le(MAX_LENGTH_M)
+        .kinds(SLIDE)
+        .req(),
     k("bodies.*.size_m", Vec2, "m", "panel or box size, for drawing only").kinds(RIGID),
-    k(
-        "bodies.*.file",
-        Path,
-        "",
-        "CSV of mass properties about C1: t_s,Sx_kgm,...,Jxx_kgm2,...,Krx_kgm2_s,...",
-    )
-    .kinds(TABLE)
-    .req(),
+    k("bodies.*.file", Path, "", "CSV of mass properties about C1: t_s,Sx_kgm,...,Jxx_kgm2,...,Krx_kgm2_s,...")
+        .kinds(TABLE)
+        .req(),
     k("bodies.*.law.start_s", Float, "s", "start time of the programme (default 0)").ge(0.0).kinds(MOVING),
     k("bodies.*.law.duration_s", Float, "s", "duration (septic, cycloidal, spline)").gt(0.0).kinds(MOVING),
     k("bodies.*.law.ramp_s", Float, "s", "ramp time (septic, cycloidal)")
@@ -385,9 +382,7 @@ pub const KEYS: &[KeyDoc] = &[
         "shape = table: CSV t_s,progress[,progress_rate_1_s,progress_accel_1_s2], t_s from start_s",
     )
     .kinds(MOVING),
-    k("bodies.*.law.knots", FloatList, "", "shape = spline: n >= 2 interior relative speeds")
-        .ge(0.0)
-        .kinds(MOVING),
+    k("bodies.*.law.knots", FloatList, "", "shape = spline: n >= 2 interior relative speeds").ge(0.0).kinds(MOVING),
 ];
 
 /// The schema entry of a path (`bodies.<name>.x` is looked up as `bodies.*.x`).

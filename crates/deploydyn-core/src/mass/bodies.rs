@@ -2,8 +2,12 @@
 //! dispatched through the [`Body`] enum (no virtual calls in the integrator's loop), and the list
 //! sums their mass properties about C1.
 
+use super::boom::TapeBoom;
+use super::hinge::Hinge;
 use super::law::Law;
 use super::ring::RingAntenna;
+use super::slide::Slide;
+use super::table::TableBody;
 use super::{CarriedBody, DeploymentState, MassProps, MassPropsProvider};
 use crate::math::Jet;
 use std::sync::Arc;
@@ -13,6 +17,14 @@ use std::sync::Arc;
 pub enum Body {
     /// Ring antenna unwound from a tape drum.
     Ring(RingAntenna),
+    /// Tape boom from a drum.
+    Boom(TapeBoom),
+    /// Rigid body turned about a hinge line.
+    Hinge(Hinge),
+    /// Rigid body translated along a line.
+    Slide(Slide),
+    /// Mass properties from a table.
+    Table(TableBody),
     /// Any other provider (studies, variants, user kinds): one virtual call per evaluation.
     Custom(CustomBody),
 }
@@ -37,6 +49,10 @@ macro_rules! dispatch {
     ($self:expr, $b:ident => $e:expr) => {
         match $self {
             Body::Ring($b) => $e,
+            Body::Boom($b) => $e,
+            Body::Hinge($b) => $e,
+            Body::Slide($b) => $e,
+            Body::Table($b) => $e,
             Body::Custom(c) => {
                 let $b = c.0.as_ref();
                 $e

@@ -296,7 +296,7 @@ mod tests {
         assert!((r.phi_b_rad - 628.3185).abs() < 1e-4);
         assert!((r.phi_a_rad - r.phi_b_rad - 365.14).abs() < 0.01, "Phi = {}", r.phi_a_rad - r.phi_b_rad);
         assert!((r.total_turn_rad - 358.857).abs() < 0.01);
-        let Law::Ramp(l) = &r.law;
+        let Law::Ramp(l) = &r.law else { panic!("ramp law expected") };
         assert!((l.drum(r.total_turn_rad).coast_speed_rad_s() - 1.4354).abs() < 1e-3);
         assert!((r.tape_mass_kg() - 13.95).abs() < 0.01);
         // F(φ_A) − F(φ_B) = L to round-off
