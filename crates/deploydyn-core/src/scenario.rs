@@ -307,7 +307,7 @@ pub fn check_inertia(
     }
     if let InertiaSpec::Principal(d) = inertia {
         for (i, m) in d.iter().enumerate() {
-            if !(*m > 0.0) && !(allow_flat && *m == 0.0) {
+            if !(*m > 0.0 || (allow_flat && *m == 0.0)) {
                 return Err(CoreError::config(format!("{shown}[{i}]"), fmt_val(*m), "must be > 0", allowed.clone()));
             }
         }
@@ -324,7 +324,7 @@ pub fn check_inertia(
     let sym = (j + j.transpose()) * 0.5;
     let mut e: Vec<f64> = SymmetricEigen::new(sym).eigenvalues.iter().copied().collect();
     e.sort_by(|a, b| a.total_cmp(b));
-    if !(e[0] > 0.0) && !(allow_flat && e[0] >= -1e-12 * scale) {
+    if !(e[0] > 0.0 || (allow_flat && e[0] >= -1e-12 * scale)) {
         return bad(format!("is not positive definite (eigenvalues {e:?})"));
     }
     let total = e.iter().map(|x| x.abs()).sum::<f64>();

@@ -140,6 +140,13 @@ pub fn zenith_angle_deg(q_ob: &Quat, axis_b: Vector3<f64>) -> f64 {
     axis_b.cross(&z).norm().atan2(axis_b.dot(&z)).to_degrees()
 }
 
+/// Gravity-gradient torque of a circular orbit in B [N m], `3 ω_o² ẑ × (Θ^C ẑ)` (the function
+/// behind [`GravityGradient::torque`], used by the dynamics' built-in torque list).
+#[inline]
+pub fn gravity_gradient_b(q_ob: &Quat, theta_kgm2: &Matrix3<f64>, rate_rad_s: f64) -> Vector3<f64> {
+    GravityGradient { rate_rad_s }.torque(q_ob, theta_kgm2)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -237,11 +244,4 @@ mod tests {
         let p2 = [2.0 * p[0], 2.0 * p[1], 2.0 * p[2], 2.0 * p[3]];
         assert!((zenith_angle_deg(&p2, Vector3::z()) - 30.0).abs() < 1e-12);
     }
-}
-
-/// Gravity-gradient torque of a circular orbit in B [N m], `3 ω_o² ẑ × (Θ^C ẑ)` (the function
-/// behind [`GravityGradient::torque`], used by the dynamics' built-in torque list).
-#[inline]
-pub fn gravity_gradient_b(q_ob: &Quat, theta_kgm2: &Matrix3<f64>, rate_rad_s: f64) -> Vector3<f64> {
-    GravityGradient { rate_rad_s }.torque(q_ob, theta_kgm2)
 }

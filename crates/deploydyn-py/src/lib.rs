@@ -116,7 +116,7 @@ fn output_dict<'py>(py: Python<'py>, out: RunOutput, with_data: bool) -> PyResul
     let n_cols = out.columns.len();
     d.set_item("columns", out.columns)?;
     if with_data {
-        let n = if n_cols == 0 { 0 } else { out.data.len() / n_cols };
+        let n = out.data.len().checked_div(n_cols).unwrap_or(0);
         let arr = PyArray1::from_vec(py, out.data).reshape([n, n_cols])?;
         d.set_item("data", arr)?;
     }

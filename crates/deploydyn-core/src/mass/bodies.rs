@@ -12,8 +12,11 @@ use super::{CarriedBody, DeploymentState, MassProps, MassPropsProvider};
 use crate::math::Jet;
 use std::sync::Arc;
 
-/// One carried body of any kind.
+/// One carried body of any kind. The variants differ in size (a table body is a few words,
+/// a boom several hundred bytes); the list is short and evaluated in the hot loop, so the
+/// values stay inline rather than boxed.
 #[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)]
 pub enum Body {
     /// Ring antenna unwound from a tape drum.
     Ring(RingAntenna),
