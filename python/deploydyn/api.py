@@ -69,6 +69,7 @@ def _summary(
     scenario: Scenario | None,
     n_rows: int | None,
     scenario_json: str | None = None,
+    columns: list[str] | None = None,
 ) -> dict:
     """summary.json: version and status first, then the core's fields, then the scenario
     (decoded from ``scenario_json`` when the caller already has it)."""
@@ -81,7 +82,7 @@ def _summary(
     out.update(core)
     if n_rows is not None:
         out["n_rows"] = int(n_rows)
-        out["columns"] = list(COLUMNS)
+        out["columns"] = list(columns) if columns is not None else list(COLUMNS)
     if scenario_json is not None:
         out["scenario"] = json.loads(scenario_json)
     else:
@@ -95,7 +96,7 @@ def _result(raw: Mapping[str, Any], scenario: Scenario | None) -> Result:
     if data is None:
         data = np.zeros((0, len(columns)))
     data = np.asarray(data, dtype=np.float64)
-    summary = _summary(raw.get("summary") or {}, scenario, data.shape[0])
+    summary = _summary(raw.get("summary") or {}, scenario, data.shape[0], columns=columns)
     return Result(columns, data, summary, scenario)
 
 
@@ -111,11 +112,7 @@ def simulate(
     the rows computed up to the failure.
     """
     sc = as_scenario(scenario)
-    sc.check_limits(max_rows)
-    try:
-        raw = _core.simulate(sc.to_json())
-    except ValueError as e:
-        raise ConfigError.from_message(str(e)) from None
+    raw = _core.simulate(sc.to_json(), int(max_rows))  # ConfigError / KeyboardInterrupt from the core
     return _result(raw, sc)
 
 
@@ -146,13 +143,12 @@ def simulate_batch(
         sc: Scenario | None = None
         try:
             sc = as_scenario(item)
-            sc.check_limits(max_rows)
         except (ConfigError, TypeError) as e:
             prepared.append((sc, None, str(e)))
             continue
         prepared.append((sc, len(specs), None))
         specs.append(sc.to_json())
-    raws = _core.simulate_batch(specs, threads, bool(full)) if specs else []
+    raws = _core.simulate_batch(specs, threads, bool(full), int(max_rows)) if specs else []
     out: list[Any] = []
     for i, (sc, j, err) in enumerate(prepared):
         if j is None:

@@ -14,7 +14,7 @@ from typing import Any
 
 from ._util import short_repr
 
-__all__ = ["ConfigError", "SweepError", "SweepInterrupted", "SweepRuntimeError"]
+__all__ = ["ConfigError", "SimulationError", "SweepError", "SweepInterrupted", "SweepRuntimeError"]
 
 _NO_VALUE = object()
 
@@ -52,6 +52,16 @@ class ConfigError(ValueError):
         super().__init__(self.message)
 
     @classmethod
+    def from_core(cls, key: str, value_text: str, problem: str, allowed: str) -> ConfigError:
+        """The error of the Rust core's structured ``CoreError::Config`` (the binding calls
+        this): the value arrives already formatted, so it is shown verbatim."""
+        err = cls(key, message=f"{key}: {value_text} {problem}" + (f"; allowed: {allowed}" if allowed else ""))
+        err.value = value_text
+        err.problem = problem
+        err.allowed = allowed
+        return err
+
+    @classmethod
     def from_message(cls, message: str) -> ConfigError:
         """Wrap a ``"key.path: ..."`` message (e.g. a ``ValueError`` from the Rust core)."""
         text = " ".join(str(message).split())
@@ -65,6 +75,10 @@ class ConfigError(ValueError):
 
 def _rebuild_config_error(key: str, message: str) -> ConfigError:
     return ConfigError(key, message=message)
+
+
+class SimulationError(RuntimeError):
+    """The engine refused or could not start a run for a reason other than invalid input."""
 
 
 class SweepError(ConfigError):

@@ -27,7 +27,7 @@ fn core_err(py: Python<'_>, e: CoreError) -> PyErr {
         let m = py.import("deploydyn.errors")?;
         match &e {
             CoreError::Config { key, value, problem, allowed } => {
-                let cls = m.getattr("ConfigError")?;
+                let cls = m.getattr("ConfigError")?.getattr("from_core")?;
                 let obj = cls.call1((key.as_str(), value.as_str(), problem.as_str(), allowed.as_str()))?;
                 Ok(PyErr::from_value(obj))
             }
