@@ -137,14 +137,22 @@ def test_invalid_scenario_raises_config_error_with_the_key(paper):
     assert info.value.key == "antenna.tape_thickness_m" and "0.5" in str(info.value)
 
 
-def test_core_value_errors_become_config_errors(monkeypatch, fast):
-    def reject(spec):
-        raise ValueError("antenna.ring_radius_m: 0.1 does not exceed the radius; allowed: > 0.2 m")
-
-    monkeypatch.setattr(_core, "simulate", reject)
+def test_core_errors_arrive_as_config_errors_with_attributes(paper):
+    """The binding builds ConfigError from the core's structured error (0.1 raised a bare
+    ValueError whose text Python parsed): key, value, problem and allowed are attributes."""
+    d = json.loads(paper.to_json())
+    d["spacecraft"]["mass_kg"] = -1.0
     with pytest.raises(dd.ConfigError) as info:
-        dd.simulate(fast)
-    assert info.value.key == "antenna.ring_radius_m"
+        _core.simulate(json.dumps(d))
+    e = info.value
+    assert (e.key, e.value, e.problem) == ("spacecraft.mass_kg", "-1.0", "must be > 0")
+    assert e.allowed.startswith("a finite number > 0")
+    assert str(e) == f"spacecraft.mass_kg: -1.0 must be > 0; allowed: {e.allowed}"
+    d = json.loads(paper.to_json())
+    d["antenna"]["ring_radius_m"] = 0.1
+    with pytest.raises(dd.ConfigError) as info:
+        _core.validate(json.dumps(d))
+    assert info.value.key == "antenna.ring_radius_m" and "outer winding radius" in info.value.problem
 
 
 def test_rigid_body_run_has_fixed_geometry_and_conserves_momentum(paper):
@@ -359,9 +367,14 @@ def test_readme_quick_start_prints_what_the_readme_says(capsys):
 
 
 def test_readme_config_reference_lists_every_key():
-    from deploydyn.config import SCHEMA
+    """The README's key table is the one generated from the core's schema, verbatim."""
+    from deploydyn.config import SCHEMA, reference_markdown
 
     text = _readme()
+    a = text.index("<!-- keys:begin")
+    a = text.index("\n", a) + 1
+    b = text.index("<!-- keys:end -->")
+    assert text[a:b] == reference_markdown()
     for table, keys in SCHEMA.items():
         for key in keys:
             assert f"| `{table}.{key}` |" in text, f"{table}.{key}"

@@ -16,10 +16,23 @@ from deploydyn import _core
 from deploydyn.config import (
     DEFAULT_MAX_ROWS,
     SCHEMA,
-    outer_winding_radius_m,
     output_rows,
     parse_set_value,
 )
+
+
+def outer_winding_radius_m(th: float, r0: float, length: float) -> float:
+    """Independent reference (SciPy's brentq on eq. 9), not the core's Newton solve."""
+    from scipy.optimize import brentq
+
+    kappa = th / (2 * math.pi)
+
+    def F(phi):
+        return 0.5 * kappa * (phi * math.sqrt(1 + phi * phi) + math.asinh(phi))
+
+    phi_b = r0 / kappa
+    phi_a = brentq(lambda p: F(p) - F(phi_b) - length, phi_b, phi_b + length / kappa, xtol=1e-13, rtol=1e-15)
+    return kappa * phi_a
 
 # The contract of issue 2 section 4, verbatim: the built-in paper scenario.
 CONTRACT_TOML = """

@@ -30,9 +30,11 @@ from deploydyn.sweeps import (
 )
 
 #: Fast base for runs: the paper scenario with DOP853 at rtol 1e-8 (about a millisecond a run).
-BASE_FAST = '[simulation]\nmethod = "dop853"\nrtol = 1e-8\n'
+BASE_FAST = (
+    dd.Scenario.paper().with_changes({"simulation.method": "dop853", "simulation.rtol": 1e-8}).to_toml()
+)
 #: A slower base (RK4, h = 10 ms, 300 s: a few ms a run) for the interruption tests.
-BASE_RK4 = "[simulation]\nstep_s = 0.01\n"
+BASE_RK4 = dd.Scenario.paper().with_changes({"simulation.step_s": 0.01}).to_toml()
 
 ISSUE_SWEEP = """\
 base = "{base}"
@@ -491,7 +493,17 @@ def test_load_sweep_string_parameter(tmp_path: Path) -> None:
     p = write_sweep(
         tmp_path,
         text,
-        base="[simulation]\nstep_s = 0.01\nt_end_s = 20.0\noutput_step_s = 0.5\n[deployment]\nramp_s = 5.0\n",
+        base=dd.Scenario.paper()
+        .with_changes(
+            {
+                "simulation.step_s": 0.01,
+                "simulation.t_end_s": 20.0,
+                "simulation.output_step_s": 0.5,
+                "deployment.ramp_s": 5.0,
+                "deployment.duration_s": 20.0,
+            }
+        )
+        .to_toml(),
     )
     run_sweep(p, tmp_path / "out", quiet=True)
     df = load_sweep(tmp_path / "out")

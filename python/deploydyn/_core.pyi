@@ -36,28 +36,45 @@ class Summary(TypedDict, total=False):
     max_quat_norm_err: float
     mass_props_evals: int
     n_rows: int
+    impulse_N_kgm2_s: list[float]  # [3] external angular impulse integrated with the state
+    deployment_complete: bool
+    bodies: dict[str, dict[str, Any]]  # per body: kind, mass_kg, final_progress, peak_Kr_kgm2_s, ...
+    warnings: list[str]
+    max_gg_torque_nm: float  # gravity gradient on
+    jacobi_rel_drift: float | None
+    libration: dict[str, Any]
 
 class SimOutput(TypedDict, total=False):
-    columns: list[str]  # the 27 timeseries.csv column names, in order
-    data: npt.NDArray[np.float64]  # (n_rows, 27), time-major
+    columns: list[str]  # the run's column names: the 27 of 0.1, then r_C, body and torque columns
+    data: npt.NDArray[np.float64]  # (n_rows, len(columns)), time-major
     summary: Summary
 
-#: The 27 output column names, in order (the ``timeseries.csv`` header).
+#: The 27 base output column names of 0.1, in order (every run starts with them).
 COLUMNS: list[str]
 
 def version() -> str:
     """Version of the core (the Cargo workspace version)."""
 
+#: Default limit on the number of output rows of one run.
+DEFAULT_MAX_ROWS: int
+
+def schema_json() -> str:
+    """The scenario schema: a JSON list of keys (path, kinds, type, unit, required, gt, ge, lt,
+    le, choices, extra, doc, allowed, default)."""
+
 def paper_scenario_json() -> str:
     """The built-in paper scenario, resolved (every table and key), as JSON."""
 
-def validate(spec_json: str) -> None:
-    """Core-level validation of a scenario; raises ``ValueError("key.path: ...")``."""
+def validate(spec_json: str, max_rows: int = ...) -> list[str]:
+    """Every rule of the scenario (raises ``deploydyn.ConfigError`` with key, value, problem and
+    allowed as attributes); returns the warnings."""
 
-def simulate(spec_json: str) -> SimOutput:
-    """Run one resolved scenario (the GIL is released during the integration)."""
+def simulate(spec_json: str, max_rows: int = ...) -> SimOutput:
+    """Run one resolved scenario (the GIL is released; Ctrl-C raises KeyboardInterrupt)."""
 
-def simulate_batch(spec_jsons: Sequence[str], threads: int = 0, full: bool = False) -> list[SimOutput]:
+def simulate_batch(
+    spec_jsons: Sequence[str], threads: int = 0, full: bool = False, max_rows: int = ...
+) -> list[SimOutput]:
     """Run many scenarios on ``threads`` worker threads (0 = all cores); ``data`` only when ``full``.
 
     An invalid spec gives ``{"summary": {"status": "failed", "message": ...}}``.

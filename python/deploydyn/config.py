@@ -43,6 +43,7 @@ __all__ = [
     "SCHEMA",
     "TABLES",
     "output_rows",
+    "reference_markdown",
     "schema_list",
 ]
 
@@ -232,6 +233,17 @@ def _check_value(path: str, v: Any, spec: Key) -> Any:
     if not isinstance(v, str):
         raise ConfigError(path, v, f"is a {_type_name(v)}, expected a string", spec.allowed())
     return v
+
+
+def reference_markdown() -> str:
+    """The README's key reference table, generated from the core's schema (a test checks that
+    the committed README equals this)."""
+    rows = ["| key | unit | default | allowed | meaning |", "|---|---|---|---|---|"]
+    for k in schema_list():
+        default = "required" if k.required else ("—" if k.default is None else f"`{json.dumps(k.default)}`")
+        kinds = f" ({', '.join(k.kinds)})" if k.kinds and k.path not in ("bodies.*.name", "bodies.*.kind") else ""
+        rows.append(f"| `{k.path}`{kinds} | {k.unit or '—'} | {default} | {k.range_doc()} | {k.doc} |")
+    return "\n".join(rows) + "\n"
 
 
 def output_rows(t_end_s: float, output_step_s: float) -> int:
@@ -506,6 +518,8 @@ class Scenario:
         items.update(kw)
         for path, value in items.items():
             keypath.assign(d, path, value)
+        if "antenna" in items and items["antenna"] is None and "deployment" not in items:
+            d["deployment"] = None  # the ring's timing goes with the ring
         return Scenario.from_dict(d)
 
     def check_limits(self, max_rows: int = DEFAULT_MAX_ROWS) -> None:

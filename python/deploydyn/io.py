@@ -203,7 +203,7 @@ def _read_summary(path: Path) -> dict[str, Any]:
     return summary
 
 
-def _read_csv(path: Path) -> np.ndarray:
+def _read_csv(path: Path, columns_expected: list[str] | None = None) -> np.ndarray:
     if not path.is_file():
         raise ResultsError(path, "missing from the result directory")
     try:
@@ -219,22 +219,23 @@ def _read_csv(path: Path) -> np.ndarray:
                 last = b"\n"
     except OSError as e:
         raise ResultsError(path, f"cannot be read ({e})") from None
-    expected = ",".join(COLUMNS)
-    if header != expected:
+    columns = header.split(",")
+    if tuple(columns[: len(COLUMNS)]) != COLUMNS or (columns_expected is not None and columns != columns_expected):
         shown = header if len(header) <= 60 else header[:57] + "..."
+        want = len(columns_expected) if columns_expected is not None else f"{len(COLUMNS)} base"
         raise ResultsError(
-            path, f"is not a deploydyn time series: header {shown!r} differs from the expected {len(COLUMNS)} columns"
+            path, f"is not a deploydyn time series: header {shown!r} differs from the expected {want} columns"
         )
     if last != b"\n":
         raise ResultsError(path, "is truncated: the last line is incomplete")
     if size == body_start:
-        return np.zeros((0, len(COLUMNS)))
+        return np.zeros((0, len(columns)))
     try:
         data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64)
     except ValueError as e:
         raise ResultsError(path, f"is truncated or malformed ({' '.join(str(e).split())})") from None
-    if data.shape[1] != len(COLUMNS):
-        raise ResultsError(path, f"has {data.shape[1]} columns, expected {len(COLUMNS)}")
+    if data.shape[1] != len(columns):
+        raise ResultsError(path, f"has {data.shape[1]} columns, expected {len(columns)}")
     return data
 
 
@@ -248,7 +249,9 @@ def load_results(directory: str | os.PathLike[str]) -> Result:
     if not d.is_dir():
         raise ResultsError(d, "is not a directory" if d.exists() else "does not exist")
     summary = _read_summary(d / SUMMARY_NAME)
-    data = _read_csv(d / CSV_NAME)
+    cols = summary.get("columns")
+    expected = [str(c) for c in cols] if isinstance(cols, list) and cols else None
+    data = _read_csv(d / CSV_NAME, expected)
     csv = d / CSV_NAME
     try:
         scenario = Scenario.from_dict(summary["scenario"]) if summary.get("scenario") else None
@@ -270,4 +273,4 @@ def load_results(directory: str | os.PathLike[str]) -> Result:
             raise ResultsError(
                 csv, f"ends at t = {t_last!r} s but summary.json says final t_s = {final['t_s']!r}: mixed files"
             )
-    return Result(COLUMNS, data, summary, scenario)
+    return Result(expected or list(COLUMNS), data, summary, scenario)

@@ -507,6 +507,23 @@ fn rigid(c: &Ctx, mass_kg: f64, inertia: &InertiaSpec, cm: &[f64; 3]) -> Result<
 pub(crate) fn build_ring(params: RingAntennaParams, law: Law, rk_key: &str) -> Result<RingAntenna, CoreError> {
     let rk = params.ring_radius_m;
     let bad = |problem: String, allowed: String| CoreError::config(rk_key, fmt_val(rk), problem, allowed);
+    // The outer winding radius first: it is the binding condition for small rings.
+    if let Ok(sp) = crate::mass::tape::TapeSpiral::new(
+        params.tape_thickness_m,
+        params.drum_core_radius_m,
+        std::f64::consts::TAU * rk,
+    ) {
+        let r_out = sp.kappa_m * sp.phi_a_rad;
+        if r_out.is_finite() && !(rk > r_out) {
+            return Err(bad(
+                format!(
+                    "is not larger than the drum's outer winding radius at start ({r_out:.6} m for {:.6} m of tape)",
+                    std::f64::consts::TAU * rk
+                ),
+                format!("ring_radius_m > {r_out:.6} m"),
+            ));
+        }
+    }
     let ring = RingAntenna::with_law(params, law).map_err(|e| match e {
         CoreError::Config { problem, allowed, .. } => bad(problem, allowed),
         other => other,

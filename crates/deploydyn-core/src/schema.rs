@@ -290,7 +290,7 @@ pub const KEYS: &[KeyDoc] = &[
     k("simulation.step_s", Float, "s", "RK4 step; initial step for DOP853")
         .gt(0.0)
         .extra("<= simulation.output_step_s, >= 1e-12 x t_end_s"),
-    k("simulation.rtol", Float, "", "DOP853 relative tolerance").ge(1e-15).le(1.0),
+    k("simulation.rtol", Float, "", "DOP853 relative tolerance").gt(0.0).le(1.0),
     k("simulation.atol", Float, "", "DOP853 absolute tolerance").gt(0.0),
     k("simulation.output_step_s", Float, "s", "output sampling interval").gt(0.0).extra("<= simulation.t_end_s"),
     k("simulation.max_step_s", Float, "s", "DOP853 maximum step").gt(0.0).extra(">= 1e-12 x t_end_s"),
