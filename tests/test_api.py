@@ -54,8 +54,10 @@ def test_public_names_and_version():
 # ---------------------------------------------------------------------------------------------
 def test_paper_result_has_the_contract_columns_and_rows(paper_result):
     res = paper_result
-    assert res.columns == CONTRACT_HEADER.split(",")
-    assert res.data.shape == (3001, 27)
+    assert res.columns[:27] == CONTRACT_HEADER.split(",")
+    extra = ["rCx_m", "rCy_m", "rCz_m", "antenna_progress", "antenna_psi_rad", "antenna_rk_m", "antenna_rL_m"]
+    assert res.columns[27:] == extra
+    assert res.data.shape == (3001, 34)
     assert res.t[0] == 0.0 and res.t[-1] == 300.0
     assert np.allclose(np.diff(res.t), 0.1, rtol=0, atol=1e-9)
     assert res.status == "ok" and res.success and res.message is None
@@ -226,7 +228,8 @@ def test_to_csv_round_trips_every_bit(fast_result, tmp_path):
     p = tmp_path / "t.csv"
     fast_result.to_csv(p)
     lines = p.read_text().splitlines()
-    assert lines[0] == CONTRACT_HEADER and len(lines) == 1 + len(fast_result)
+    assert lines[0].startswith(CONTRACT_HEADER + ",") and lines[0] == ",".join(fast_result.columns)
+    assert len(lines) == 1 + len(fast_result)
     back = np.loadtxt(p, delimiter=",", skiprows=1)
     np.testing.assert_array_equal(back, fast_result.data)
 

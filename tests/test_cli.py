@@ -69,7 +69,7 @@ def test_run_paper_scenario_writes_every_contract_file(tmp_path):
     assert (out / "attitude.aem").read_text().startswith("CCSDS_AEM_VERS = 2.0")
     assert (out / "report.html").stat().st_size < 15e6
     lines = (out / "timeseries.csv").read_text().splitlines()
-    assert lines[0] == CONTRACT_HEADER
+    assert lines[0].startswith(CONTRACT_HEADER + ",rCx_m,rCy_m,rCz_m,antenna_progress")
     assert len(lines) == 1 + 3001
     assert lines[1].split(",")[0] == "0.0" and lines[-1].split(",")[0] == "300.0"
     summary = json.loads((out / "summary.json").read_text())

@@ -102,7 +102,7 @@ def test_schema_and_core_know_the_same_keys(paper):
     assert set(core) == set(SCHEMA)
     for table, keys in SCHEMA.items():
         assert set(core[table]) == set(keys), table
-    assert set(paper.to_dict()) == set(SCHEMA)
+    assert set(paper.to_dict()) == set(SCHEMA) | {"bodies"}
 
 
 def test_resolved_json_is_accepted_by_the_core(paper):
@@ -198,15 +198,16 @@ BAD = [
     ({"spacecraft.inertia_kgm2": [4.0, 4.0, -6.0]}, "spacecraft.inertia_kgm2[2]", "-6.0", "> 0"),
     ({"spacecraft.inertia_kgm2": [1.0, 1.0, 3.0]}, "spacecraft.inertia_kgm2", "[1.0, 1.0, 3.0]", "triangle"),
     ({"spacecraft.inertia_kgm2": [4.0, 4.0]}, "spacecraft.inertia_kgm2", "[4.0, 4.0]", "3"),
-    ({"spacecraft.inertia_kgm2": [[4, 1, 0], [0, 4, 0], [0, 0, 6]]}, "spacecraft.inertia_kgm2", "[[4, 1, 0]", "symmetric"),
-    ({"spacecraft.inertia_kgm2": [[4, 5, 0], [5, 4, 0], [0, 0, 6]]}, "spacecraft.inertia_kgm2", "[[4, 5, 0]", "positive-definite"),
+    # tensors are shown as the core received them (numbers as floats)
+    ({"spacecraft.inertia_kgm2": [[4, 1, 0], [0, 4, 0], [0, 0, 6]]}, "spacecraft.inertia_kgm2", "[[4.0, 1.0, 0.0]", "symmetric"),
+    ({"spacecraft.inertia_kgm2": [[4, 5, 0], [5, 4, 0], [0, 0, 6]]}, "spacecraft.inertia_kgm2", "[[4.0, 5.0, 0.0]", "positive-definite"),
     ({"spacecraft.name": 5}, "spacecraft.name", "5", "string"),
     ({"antenna.tape_linear_density_kg_m": 0.0}, "antenna.tape_linear_density_kg_m", "0.0", "> 0"),
     ({"antenna.tape_thickness_m": 0.0}, "antenna.tape_thickness_m", "0.0", "> 0"),
     ({"antenna.tape_thickness_m": 0.3}, "antenna.tape_thickness_m", "0.3", "drum_core_radius_m"),
     ({"antenna.ring_radius_m": 0.2}, "antenna.ring_radius_m", "0.2", "ring_radius_m >"),
     ({"antenna.tape_thickness_m": 1e-12}, "antenna.tape_thickness_m", "1e-12", "1e-09 x drum_core_radius_m"),
-    ({"antenna.ring_radius_m": 1e306}, "antenna.ring_radius_m", "1e+306", "physical size"),
+    ({"antenna.ring_radius_m": 1e306}, "antenna.ring_radius_m", "1e+306", "<= 100000"),
     ({"antenna.drum_center_m": [1.0, 0.2]}, "antenna.drum_center_m", "[1.0, 0.2]", "3 finite numbers"),
     ({"antenna.drum_center_m": [1.0, math.nan, 0.2]}, "antenna.drum_center_m[1]", "nan", "finite"),
     ({"antenna.drum_inertia_kgm2": -0.01}, "antenna.drum_inertia_kgm2", "-0.01", ">= 0"),
@@ -354,12 +355,12 @@ def test_row_limit_is_refused_with_the_numbers(paper):
 
 
 def test_rk4_step_limit_is_refused_with_the_numbers(paper):
-    sc = paper.with_changes({"simulation.t_end_s": 1e6, "simulation.output_step_s": 1000.0, "simulation.step_s": 1e-4})
+    long = {"simulation.t_end_s": 1e6, "simulation.output_step_s": 1000.0, "simulation.step_s": 1e-4}
     with pytest.raises(dd.ConfigError) as info:
-        sc.check_limits()
+        paper.with_changes(long)
     assert info.value.key == "simulation.step_s"
     assert "1e+10 RK4 steps" in str(info.value) and "2e+09" in str(info.value)
-    sc.with_changes({"simulation.method": "dop853"}).check_limits()
+    paper.with_changes({**long, "simulation.method": "dop853"}).check_limits()
 
 
 # ---------------------------------------------------------------------------------------------

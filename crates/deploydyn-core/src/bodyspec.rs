@@ -235,7 +235,7 @@ pub(crate) fn check_thickness(th_key: &str, r0_key: &str, th: f64, r0: f64) -> R
             th_key,
             fmt_val(th),
             format!("is too thin against {r0_key} ({}) to be resolved in double precision", fmt_val(r0)),
-            format!("{MIN_THICKNESS_RATIO:e} x drum_core_radius_m <= tape_thickness_m < drum_core_radius_m"),
+            format!("{} x drum_core_radius_m <= tape_thickness_m < drum_core_radius_m", fmt_val(MIN_THICKNESS_RATIO)),
         ));
     }
     Ok(())
@@ -338,7 +338,7 @@ pub fn check_name(shown: &str, name: &str) -> Result<(), CoreError> {
     if ok {
         Ok(())
     } else {
-        Err(CoreError::config(shown, format!("{name:?}"), "is not a valid body name", schema::allowed("bodies.*.name")))
+        Err(CoreError::config(shown, schema::fmt_str(name), "is not a valid body name", schema::allowed("bodies.*.name")))
     }
 }
 
@@ -372,7 +372,7 @@ impl BodySpec {
         check_name("bodies.*.name", self.name()).map_err(|_| {
             CoreError::config(
                 "bodies.name",
-                format!("{:?}", self.name()),
+                schema::fmt_str(self.name()),
                 "is not a valid body name",
                 schema::allowed("bodies.*.name"),
             )

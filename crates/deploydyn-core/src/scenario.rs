@@ -473,7 +473,7 @@ impl ScenarioSpec {
             _ => {
                 return Err(CoreError::config(
                     "output.zenith_axis",
-                    format!("{a:?}"),
+                    schema::fmt_str(a),
                     "is not a known choice",
                     schema::allowed("output.zenith_axis"),
                 ))
@@ -544,7 +544,7 @@ impl ScenarioSpec {
             if items.iter().any(|x: &NamedBody| x.name == nb.name) {
                 return Err(CoreError::config(
                     format!("bodies.{}.name", nb.name),
-                    format!("{:?}", nb.name),
+                    schema::fmt_str(&nb.name),
                     if nb.name == "antenna" {
                         "duplicates the body of the [antenna] table"
                     } else {
@@ -571,12 +571,12 @@ impl ScenarioSpec {
         check_inertia("spacecraft.inertia_kgm2", "spacecraft.inertia_kgm2", &sc.inertia_kgm2, false)?;
         for (key, v) in [("spacecraft.name", &sc.name), ("spacecraft.id", &sc.id)] {
             if v.trim().is_empty() {
-                return Err(CoreError::config(key, format!("{v:?}"), "is empty", "a non-empty ASCII string"));
+                return Err(CoreError::config(key, schema::fmt_str(v), "is empty", "a non-empty ASCII string"));
             }
             if !v.chars().all(|c| c.is_ascii() && !c.is_ascii_control()) {
                 return Err(CoreError::config(
                     key,
-                    format!("{v:?}"),
+                    schema::fmt_str(v),
                     "is not printable ASCII (the CCSDS AEM is ASCII)",
                     "printable ASCII characters",
                 ));
@@ -661,10 +661,12 @@ impl ScenarioSpec {
                     "simulation.step_s",
                     fmt_val(s.step_s),
                     format!(
-                        "gives {steps:.4e} RK4 steps over t_end_s={} s, more than the limit of {MAX_RK4_STEPS:.0e} steps",
-                        fmt_val(s.t_end_s)
+                        "gives {} RK4 steps over t_end_s={} s, more than the limit of {} steps",
+                        schema::fmt_g4(steps),
+                        fmt_val(s.t_end_s),
+                        schema::fmt_g4(MAX_RK4_STEPS)
                     ),
-                    format!("step_s >= {:.3e} s, or method = \"dop853\"", s.t_end_s / MAX_RK4_STEPS),
+                    format!("step_s >= {} s, or method = \"dop853\"", schema::fmt_g4(s.t_end_s / MAX_RK4_STEPS)),
                 ));
             }
         }

@@ -221,6 +221,40 @@ pub fn fmt_val(v: f64) -> String {
     format!("{v:?}")
 }
 
+/// A string as Python's `repr` writes it (`'next tuesday'`).
+pub fn fmt_str(v: &str) -> String {
+    let mut out = String::from("'");
+    for c in v.chars() {
+        match c {
+            '\\' => out.push_str("\\\\"),
+            '\'' => out.push_str("\\'"),
+            '\n' => out.push_str("\\n"),
+            c if c.is_control() => out.push_str(&format!("\\x{:02x}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out.push('\'');
+    out
+}
+
+/// A float with 4 significant digits as Python's `%.4g` writes large and small ones
+/// (`1e+10`, `2e+09`, `0.0005`).
+pub fn fmt_g4(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return fmt_val(v);
+    }
+    let e = v.abs().log10().floor() as i32;
+    if (-5..4).contains(&e) {
+        let s = format!("{:.*}", (3 - e).max(0) as usize, v);
+        let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
+        return s;
+    }
+    let m = v / 10f64.powi(e);
+    let ms = format!("{m:.3}");
+    let ms = ms.trim_end_matches('0').trim_end_matches('.');
+    format!("{ms}e{}{:02}", if e < 0 { '-' } else { '+' }, e.abs())
+}
+
 /// A bound as the schema prints it (`0`, `0.5`, `180`).
 pub fn fmt_num(v: f64) -> String {
     if v == v.trunc() && v.abs() < 1e15 {
@@ -452,6 +486,11 @@ mod tests {
         assert_eq!(fmt_val(1e-5), "1e-05");
         assert_eq!(fmt_num(0.0), "0");
         assert_eq!(fmt_num(0.5), "0.5");
+        assert_eq!(fmt_g4(1e10), "1e+10");
+        assert_eq!(fmt_g4(2e9), "2e+09");
+        assert_eq!(fmt_g4(0.0005), "0.0005");
+        assert_eq!(fmt_g4(12345.0), "1.234e+04");
+        assert_eq!(fmt_str("next tuesday"), "'next tuesday'");
     }
 
     #[test]

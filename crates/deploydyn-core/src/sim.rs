@@ -327,6 +327,7 @@ struct Observer {
     jacobi0: Option<f64>,
     jacobi_scale: f64,
     max_dj: f64,
+    jacobi_rows: u64,
     zenith: Vec<(f64, f64)>,
     cancel: Option<Arc<AtomicBool>>,
 }
@@ -379,6 +380,7 @@ impl Observer {
                 let j0 = *self.jacobi0.get_or_insert(j);
                 self.jacobi_scale = self.jacobi_scale.max(scale);
                 self.max_dj = self.max_dj.max((j - j0).abs());
+                self.jacobi_rows += 1;
             }
             let za = zenith_angle_deg(&qn, self.zenith_axis);
             self.zenith.push((t, za));
@@ -541,6 +543,7 @@ pub fn run_with(
         jacobi0: None,
         jacobi_scale: 0.0,
         max_dj: 0.0,
+        jacobi_rows: 0,
         zenith: vec![],
         cancel: opts.cancel.clone(),
     };
@@ -575,7 +578,9 @@ pub fn run_with(
             (SolveStats::default(), RunStatus::Failed, Some(e.to_string()), t)
         }
     };
-    let jacobi_rel = obs.jacobi0.map(|_| obs.max_dj / obs.jacobi_scale.max(1e-300));
+    // Judged only when the geometry is fixed over at least two output rows.
+    let jacobi_rel =
+        if obs.jacobi_rows >= 2 { obs.jacobi0.map(|_| obs.max_dj / obs.jacobi_scale.max(1e-300)) } else { None };
     if status == RunStatus::Ok {
         let scale = obs.max_kr.max(kn0.norm()).max(obs.max_kn).max(obs.max_imp).max(1e-300);
         let mut msgs = vec![];

@@ -269,7 +269,11 @@ fn paper_27_columns_bit_identical_to_0_1() {
         let (h, hc) = fnv27(&r);
         if h != want {
             let differing: Vec<&str> = (0..27).filter(|&j| hc[j] != want_cols[j]).map(|j| COLUMNS_0_1[j]).collect();
-            let mut first = String::from("(no reference CSV to locate the row)");
+            let mut first = String::from(if reference.is_some() {
+                "no value differs from the CSV (the embedded constants are stale)"
+            } else {
+                "no reference CSV to locate the row"
+            });
             if let Some((_, data)) = &reference {
                 'rows: for (i, (a, b)) in r.iter().zip(data).enumerate() {
                     for j in 0..27 {
