@@ -83,7 +83,7 @@ def test_generated_scenarios_run_or_are_refused_never_crash(changes):
     else:
         assert n == math.ceil(sc.to_dict()["simulation"]["t_end_s"] / sc.to_dict()["simulation"]["output_step_s"] - 1e-9) + 1
         assert np.isfinite(res.data).all()
-    assert res.data.shape == (n, 27)
+    assert res.data.shape == (n, len(res.columns)) and res.columns[:27] == list(dd.COLUMNS)
 
 
 @settings(max_examples=60, deadline=None)

@@ -392,7 +392,7 @@ def test_changed_sweep_file_refused_unless_restart(tmp_path: Path) -> None:
     assert "existing ledger discarded (--restart)" in r.stdout
     assert list(load_sweep(out)["run_id"]) == list(range(10))
     # a changed base scenario is refused as well
-    (tmp_path / "base.toml").write_text(BASE_FAST + "t_end_s = 200.0\n")
+    (tmp_path / "base.toml").write_text(BASE_FAST.replace("[simulation]\n", "[simulation]\nt_end_s = 200.0\n", 1).replace("t_end_s = 300.0", "# was 300"))
     with pytest.raises(SweepError, match="base scenario"):
         run_sweep(p, out, quiet=True)
     # a foreign file named sweep.sqlite is not taken for a ledger

@@ -109,24 +109,12 @@ def _load_scenario(path: str | None, sets: Sequence[str]) -> Any:
 # run
 # --------------------------------------------------------------------------------------------
 def _run_engine(sc: Any, max_rows: int) -> Any:
-    """Run the simulation on a worker thread so that SIGINT/SIGTERM are handled at once."""
+    """Run the simulation on the main thread: the core releases the GIL and wakes every 50 ms
+    to run Python's signal handlers, so SIGINT/SIGTERM raise here at once, the engine is
+    cancelled and joined, and nothing is left running."""
     from .api import simulate
 
-    box: dict[str, Any] = {}
-
-    def work() -> None:
-        try:
-            box["result"] = simulate(sc, max_rows=max_rows)
-        except BaseException as e:  # noqa: BLE001 - re-raised on the main thread
-            box["error"] = e
-
-    th = threading.Thread(target=work, name="deploydyn-engine", daemon=True)
-    th.start()
-    while th.is_alive():
-        th.join(0.05)
-    if "error" in box:
-        raise box["error"]
-    return box["result"]
+    return simulate(sc, max_rows=max_rows)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
