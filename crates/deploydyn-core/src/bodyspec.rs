@@ -338,7 +338,12 @@ pub fn check_name(shown: &str, name: &str) -> Result<(), CoreError> {
     if ok {
         Ok(())
     } else {
-        Err(CoreError::config(shown, schema::fmt_str(name), "is not a valid body name", schema::allowed("bodies.*.name")))
+        Err(CoreError::config(
+            shown,
+            schema::fmt_str(name),
+            "is not a valid body name",
+            schema::allowed("bodies.*.name"),
+        ))
     }
 }
 
