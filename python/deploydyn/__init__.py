@@ -15,6 +15,7 @@ from __future__ import annotations
 from ._version import __version__
 from .api import simulate, simulate_batch
 from .config import ConfigError, Scenario
+from .errors import DeploydynWarning, SimulationError
 from .io import ResultsError, load_results
 from .results import COLUMNS, Result
 from .sweeps import load_sweep
@@ -22,9 +23,11 @@ from .sweeps import load_sweep
 __all__ = [
     "COLUMNS",
     "ConfigError",
+    "DeploydynWarning",
     "Result",
     "ResultsError",
     "Scenario",
+    "SimulationError",
     "__version__",
     "load_results",
     "load_sweep",

@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import warnings
 from collections.abc import Iterable, Mapping
 from typing import Any
 
@@ -21,6 +22,7 @@ import numpy as np
 from . import _core
 from ._version import __version__
 from .config import DEFAULT_MAX_ROWS, ConfigError, Scenario
+from .errors import DeploydynWarning
 from .results import COLUMNS, Result
 
 __all__ = ["COLUMNS", "Result", "simulate", "simulate_batch", "as_scenario"]
@@ -104,16 +106,24 @@ def simulate(
     scenario: Scenario | Mapping[str, Any] | str | os.PathLike[str],
     *,
     max_rows: int = DEFAULT_MAX_ROWS,
+    warn: bool = True,
 ) -> Result:
     """Run one scenario (a Scenario, a dict or a TOML path) and return its :class:`Result`.
 
-    Invalid input raises :class:`deploydyn.ConfigError` before anything runs. Numerical trouble
+    Invalid input raises :class:`deploydyn.ConfigError` before anything runs. What the run
+    finds allowed but probably unintended (a programme cut off by ``t_end_s``, one that never
+    starts, an RK4 step too coarse) is a :class:`DeploydynWarning` (``warn=False`` keeps them
+    only in ``summary["warnings"]``); Ctrl-C stops the run with ``KeyboardInterrupt``. Numerical trouble
     is not an exception: the result has ``status == "failed"``, the reason in ``message`` and
     the rows computed up to the failure.
     """
     sc = as_scenario(scenario)
     raw = _core.simulate(sc.to_json(), int(max_rows))  # ConfigError / KeyboardInterrupt from the core
-    return _result(raw, sc)
+    res = _result(raw, sc)
+    if warn:
+        for w in res.summary.get("warnings") or []:
+            warnings.warn(w, DeploydynWarning, stacklevel=2)
+    return res
 
 
 def _failed_summary(message: str, scenario: Scenario | None) -> dict[str, Any]:

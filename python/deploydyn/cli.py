@@ -71,6 +71,8 @@ def _build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("config", help="print scenarios as TOML")
     csub = c.add_subparsers(dest="config_command", metavar="WHAT", parser_class=_Parser)
     csub.add_parser("paper", help="print the built-in paper scenario")
+    csub.add_parser("schema", help="print the JSON Schema of scenario files (for TOML editors, e.g. taplo)")
+    csub.add_parser("reference", help="print the key reference table (Markdown, as in the README)")
     show = csub.add_parser("show", help="print a scenario resolved with every key (validates it)")
     show.add_argument("scenario", nargs="?", metavar="SCENARIO.toml")
     show.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE", dest="sets")
@@ -114,7 +116,7 @@ def _run_engine(sc: Any, max_rows: int) -> Any:
     cancelled and joined, and nothing is left running."""
     from .api import simulate
 
-    return simulate(sc, max_rows=max_rows)
+    return simulate(sc, max_rows=max_rows, warn=False)  # the CLI prints the warnings itself
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -129,6 +131,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     sc.check_limits(max_rows)
     check_output_dir(args.out, args.force)  # refuse before spending time on the run
     res = _run_engine(sc, max_rows)
+    _print_warnings(res)
     res.summary["wall_s"] = time.perf_counter() - t0  # validation + engine + Python, before writing
     target = write_results(
         res,
@@ -156,6 +159,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _print_warnings(res: Any) -> None:
+    """The run's own warnings (a programme cut off by t_end_s, a step too coarse, ...)."""
+    for w in res.summary.get("warnings") or []:
+        sys.stderr.write(f"deploydyn: warning: {' '.join(str(w).split())}\n")
+    sys.stderr.flush()
+
+
 def _cmd_config(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from .config import Scenario
 
@@ -165,7 +175,19 @@ def _cmd_config(args: argparse.Namespace, parser: argparse.ArgumentParser) -> in
     if args.config_command == "show":
         sys.stdout.write(_load_scenario(args.scenario, args.sets).to_toml())
         return EXIT_OK
-    raise _UsageError("config: choose one of: paper, show")
+    if args.config_command == "schema":
+        import json
+
+        from .config import json_schema
+
+        sys.stdout.write(json.dumps(json_schema(), indent=2) + "\n")
+        return EXIT_OK
+    if args.config_command == "reference":
+        from .config import reference_markdown
+
+        sys.stdout.write(reference_markdown())
+        return EXIT_OK
+    raise _UsageError("config: choose one of: paper, show, schema, reference")
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:

@@ -42,6 +42,7 @@ __all__ = [
     "DEFAULT_MAX_ROWS",
     "SCHEMA",
     "TABLES",
+    "json_schema",
     "output_rows",
     "reference_markdown",
     "schema_list",
@@ -244,6 +245,87 @@ def reference_markdown() -> str:
         kinds = f" ({', '.join(k.kinds)})" if k.kinds and k.path not in ("bodies.*.name", "bodies.*.kind") else ""
         rows.append(f"| `{k.path}`{kinds} | {k.unit or '—'} | {default} | {k.range_doc()} | {k.doc} |")
     return "\n".join(rows) + "\n"
+
+
+def _json_type(k: Key) -> dict[str, Any]:
+    num: dict[str, Any] = {"type": "number"}
+    if k.kind in ("float", "float_list"):
+        for op, name in (("exclusiveMinimum", "gt"), ("minimum", "ge"), ("exclusiveMaximum", "lt"), ("maximum", "le")):
+            raw = _raw_bounds().get(k.path, {}).get(name)
+            if raw is not None:
+                num[op] = raw
+    t: dict[str, Any]
+    if k.kind == "float":
+        t = num
+    elif k.kind in ("vec3", "vec2"):
+        n = 3 if k.kind == "vec3" else 2
+        t = {"type": "array", "items": {"type": "number"}, "minItems": n, "maxItems": n}
+    elif k.kind == "float_list":
+        t = {"type": "array", "items": num, "minItems": 2}
+    elif k.kind == "inertia":
+        row = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
+        t = {"oneOf": [row, {"type": "array", "items": row, "minItems": 3, "maxItems": 3}]}
+    elif k.kind == "bool":
+        t = {"type": "boolean"}
+    elif k.kind == "enum":
+        t = {"enum": list(k.choices)}
+    elif k.kind == "name":
+        t = {"type": "string", "pattern": "^[A-Za-z0-9_]{1,64}$"}
+    else:
+        t = {"type": "string"}
+    desc = k.doc + (f" [{k.unit}]" if k.unit else "") + (f"; allowed: {k.allowed()}" if k.allowed() else "")
+    t["description"] = desc
+    if k.default is not None:
+        t["default"] = k.default
+    return t
+
+
+@functools.lru_cache(maxsize=1)
+def _raw_bounds() -> dict[str, dict[str, float]]:
+    return {
+        k["path"]: {n: k[n] for n in ("gt", "ge", "lt", "le") if k.get(n) is not None}
+        for k in json.loads(_core.schema_json())
+    }
+
+
+def json_schema() -> dict[str, Any]:
+    """A JSON Schema (draft 2020-12) of scenario files, generated from the core's schema, for
+    editors that validate TOML against one (types, bounds, choices, descriptions; the core's
+    cross-key rules are only described)."""
+    props: dict[str, Any] = {}
+    for table, keys in SCHEMA.items():
+        props[table] = {
+            "type": "object",
+            "additionalProperties": False,
+            "properties": {name: _json_type(k) for name, k in keys.items()},
+        }
+    variants = []
+    for kind in BODY_KINDS:
+        kprops: dict[str, Any] = {}
+        law: dict[str, Any] = {}
+        required = []
+        for name, k in BODY_SCHEMA.items():
+            if kind not in k.kinds:
+                continue
+            if name.startswith("law."):
+                law[name[4:]] = _json_type(k)
+                continue
+            kprops[name] = _json_type(k)
+            if k.required:
+                required.append(name)
+        kprops["kind"] = {"const": kind}
+        if law:
+            kprops["law"] = {"type": "object", "additionalProperties": False, "properties": law}
+            required.append("law")
+        variants.append({"type": "object", "additionalProperties": False, "properties": kprops, "required": required})
+    props["bodies"] = {"type": "array", "items": {"oneOf": variants}}
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "deploydyn scenario",
+        "type": "object",
+        "additionalProperties": False,
+        "properties": props,
+    }
 
 
 def output_rows(t_end_s: float, output_step_s: float) -> int:

@@ -14,7 +14,7 @@ from typing import Any
 
 from ._util import short_repr
 
-__all__ = ["ConfigError", "SimulationError", "SweepError", "SweepInterrupted", "SweepRuntimeError"]
+__all__ = ["ConfigError", "DeploydynWarning", "SimulationError", "SweepError", "SweepInterrupted", "SweepRuntimeError"]
 
 _NO_VALUE = object()
 
@@ -75,6 +75,10 @@ class ConfigError(ValueError):
 
 def _rebuild_config_error(key: str, message: str) -> ConfigError:
     return ConfigError(key, message=message)
+
+
+class DeploydynWarning(UserWarning):
+    """A run did what was asked, but probably not what was meant (the message names the key)."""
 
 
 class SimulationError(RuntimeError):

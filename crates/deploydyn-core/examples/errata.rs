@@ -114,7 +114,7 @@ impl CarriedBody for Wrapped {
 
 fn bodies(ring: &RingAntenna, v: Variant) -> Bodies {
     let w = Wrapped { ring: ring.clone(), v };
-    Bodies { items: vec![NamedBody { name: "antenna".into(), body: Body::Custom(CustomBody(Arc::new(w))) }] }
+    Bodies::new(vec![NamedBody { name: "antenna".into(), body: Body::Custom(CustomBody(Arc::new(w))) }])
 }
 
 fn main() {

@@ -555,7 +555,7 @@ impl ScenarioSpec {
             }
             items.push(nb);
         }
-        Ok(Bodies { items })
+        Ok(Bodies::new(items))
     }
 
     /// Core-level validation with the default row limit.

@@ -364,8 +364,8 @@ impl Observer {
         self.max_w = self.max_w.max(w.norm());
         self.max_qn = self.max_qn.max((quat_norm2(&q).sqrt() - 1.0).abs());
         self.last_impulse = impulse;
-        for (i, b) in self.model.bodies.items.iter().enumerate() {
-            let h = b.body.mass_props(t).h_rel_kgm2_s.norm();
+        for i in 0..self.body_peak_kr.len() {
+            let h = self.model.bodies.body_props(i, t).h_rel_kgm2_s.norm();
             self.body_peak_kr[i] = self.body_peak_kr[i].max(h);
         }
         let deg = ang.map(f64::to_degrees);

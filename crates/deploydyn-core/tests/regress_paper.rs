@@ -47,7 +47,7 @@ impl<P: MassPropsProvider> CarriedBody for Plain<P> {
     }
 }
 fn custom<P: MassPropsProvider + 'static>(p: P) -> Bodies {
-    Bodies { items: vec![NamedBody { name: "test".into(), body: Body::Custom(CustomBody(Arc::new(Plain(p)))) }] }
+    Bodies::new(vec![NamedBody { name: "test".into(), body: Body::Custom(CustomBody(Arc::new(Plain(p)))) }])
 }
 fn rigid_paper() -> ScenarioSpec {
     let mut s = ScenarioSpec::paper();

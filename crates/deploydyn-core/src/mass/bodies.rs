@@ -124,9 +124,53 @@ pub struct NamedBody {
 pub struct Bodies {
     /// In scenario order (the `[antenna]` shorthand first).
     pub items: Vec<NamedBody>,
+    /// Per body, its properties before its motion starts and after it ends (both constant):
+    /// a body at rest costs a copy, not an evaluation. Filled by [`Bodies::new`]; empty means
+    /// "evaluate always".
+    frozen: Vec<Option<Frozen>>,
+}
+
+/// A body's constant properties outside its motion `[t0, t1]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Frozen {
+    t0: f64,
+    t1: f64,
+    before: MassProps,
+    after: MassProps,
 }
 
 impl Bodies {
+    /// The list, with each body's rest states precomputed. The properties at rest are those
+    /// the provider returns at its span's ends, so results are bit-identical to evaluating.
+    pub fn new(items: Vec<NamedBody>) -> Self {
+        let frozen = items
+            .iter()
+            .map(|b| {
+                // Only the three-phase law returns exact constants (value and zero rates) at and
+                // beyond its ends; table and spline laws and table bodies are always evaluated.
+                if matches!(b.body, Body::Custom(_)) || !matches!(b.body.law(), Some(Law::Ramp(_))) {
+                    return None;
+                }
+                let (t0, t1) = b.body.motion_span_s();
+                if !(t0.is_finite() && t1.is_finite() && t1 >= t0) {
+                    return None;
+                }
+                Some(Frozen { t0, t1, before: b.body.mass_props(t0), after: b.body.mass_props(t1) })
+            })
+            .collect();
+        Bodies { items, frozen }
+    }
+
+    /// Properties of body `i` at `t_s` (a copy when it is at rest).
+    #[inline]
+    pub fn body_props(&self, i: usize, t_s: f64) -> MassProps {
+        match self.frozen.get(i) {
+            Some(Some(f)) if t_s <= f.t0 => f.before,
+            Some(Some(f)) if t_s >= f.t1 => f.after,
+            _ => self.items[i].body.mass_props(t_s),
+        }
+    }
+
     /// The body named `name`.
     pub fn get(&self, name: &str) -> Option<&Body> {
         self.items.iter().find(|b| b.name == name).map(|b| &b.body)
@@ -152,11 +196,15 @@ impl MassPropsProvider for Bodies {
     /// properties pass through unchanged, bit for bit).
     #[inline]
     fn mass_props(&self, t_s: f64) -> MassProps {
-        let mut it = self.items.iter();
-        match it.next() {
-            None => MassProps::zero(),
-            Some(first) => it.fold(first.body.mass_props(t_s), |acc, b| acc.add(&b.body.mass_props(t_s))),
+        let n = self.items.len();
+        if n == 0 {
+            return MassProps::zero();
         }
+        let mut acc = self.body_props(0, t_s);
+        for i in 1..n {
+            acc = acc.add(&self.body_props(i, t_s));
+        }
+        acc
     }
     fn breakpoints_s(&self) -> Vec<f64> {
         let mut v: Vec<f64> = self.items.iter().flat_map(|b| b.body.breakpoints_s()).collect();
