@@ -244,7 +244,7 @@ def test_gravity_gradient_numbers_and_libration_figure(boom_gg: dd.Result, boom:
     assert f"<b>{s['libration']['state']}</b>" in html
     labels = [label for label, _ in report.headline_numbers(boom_gg)]
     assert any("libration" in x for x in labels) and any("Jacobi" in x for x in labels)
-    heading, fig = report._libration_figure(boom_gg)
+    _heading, fig = report._libration_figure(boom_gg)
     x = np.asarray(fig.data[0].x, dtype=float)
     w_o = math.sqrt(3.986004418e14 / (6378137.0 + 600000.0) ** 3)
     assert abs(x[-1] - boom_gg.t[-1] * w_o / (2 * math.pi)) < 1e-9 and 1.9 < x[-1] < 2.1

@@ -324,6 +324,70 @@ def test_rigid_body_report_shows_the_bus(browser: Any, rigid_report_file: Path) 
         p.close()
 
 
+@pytest.fixture(scope="module")
+def bodies_report_files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """Reports of small variants of examples/panels_then_ring.toml (panels with drawing sizes) and
+    examples/gg_boom_capture.toml (two orbits, gravity gradient: figure 10)."""
+    fast = {"simulation.method": "dop853", "simulation.rtol": 1e-8, "simulation.atol": 1e-12}
+    cases = {
+        "panels_then_ring": {
+            "simulation.output_step_s": 1.0, "bodies.panel_px.size_m": [0.4, 0.5], "bodies.panel_mx.size_m": [0.4, 0.5],
+        },
+        "gg_boom_capture": {"simulation.t_end_s": 2 * 5801.23},
+    }  # fmt: skip
+    out = {}
+    for name, changes in cases.items():
+        sc = dd.Scenario.from_toml(ROOT / "examples" / f"{name}.toml").with_changes({**fast, **changes})
+        path = tmp_path_factory.mktemp(name) / report.REPORT_NAME
+        report.write_report(dd.simulate(sc), path)
+        out[name] = path
+    return out
+
+
+@pytest.mark.parametrize(("name", "n_plots"), [("panels_then_ring", 6), ("gg_boom_capture", 7)])
+def test_carried_bodies_report_loads_and_draws(
+    browser: Any, bodies_report_files: dict[str, Path], name: str, n_plots: int
+) -> None:
+    path = bodies_report_files[name]
+    p = Page(browser, path)
+    try:
+        _assert_offline_and_clean(p, path)
+        assert p.page.evaluate("window.deploydynPlots") == n_plots  # + figure 10 with gravity gradient
+        body = p.page.inner_text("body")
+        assert "Carried bodies and warnings" in body
+        if name == "gg_boom_capture":
+            assert "Figure 10" in body and "Jacobi integral" in body and "libration" in body
+        opened = p.slider_active()
+        assert 0 < opened < report.N_FRAMES - 1  # at the end of the deployment, not at t = 0
+        drawn = p.view()
+        assert _coloured(drawn) > 500
+        p.animate_to("f0")
+        assert _changed_pixels(drawn, p.view()) > 500  # stowed at t = 0
+        assert not p.errors, "\n".join(p.errors[:10])
+    finally:
+        p.close()
+
+
+def test_zero_row_report_loads_without_errors(browser: Any, paper_dop853: dd.Result, tmp_path: Path) -> None:
+    empty = dd.Result(
+        paper_dop853.columns, np.zeros((0, len(paper_dop853.columns))),
+        dict(paper_dop853.summary, status="failed", message="failed at t = 0"), paper_dop853.scenario,
+    )  # fmt: skip
+    path = tmp_path / report.REPORT_NAME
+    report.write_report(empty, path)
+    page = browser.new_page(viewport=VIEWPORT)
+    errors: list[str] = []
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    try:
+        page.goto(path.as_uri(), wait_until="load")
+        assert page.evaluate("window.deploydynPlots") == 0
+        assert "no rows" in page.inner_text("body")
+        assert not errors, "\n".join(errors[:10])
+    finally:
+        page.close()
+
+
 @pytest.mark.skipif(
     SCREENSHOT.exists() and os.environ.get("DEPLOYDYN_UPDATE_SCREENSHOT") != "1",
     reason="docs/report.png exists (set DEPLOYDYN_UPDATE_SCREENSHOT=1 to refresh it)",

@@ -5,18 +5,36 @@
 
 The page works offline: plotly.js is embedded inline once, from the installed plotly wheel
 (``plotly.offline.get_plotlyjs()``, the bundle ``include_plotlyjs=True`` writes); there are no CDN
-links, fonts, MathJax or images to fetch. It holds the
-headline numbers, an animated 3D view of the spacecraft in the orbital frame O, interactive
-versions of the paper's figures 6–9 and of the momentum error, and the scenario as a table.
+links, fonts, MathJax or images to fetch. It holds the headline numbers (with the gravity-gradient
+torque also its peak, the Jacobi drift and the libration block), an animated 3D view of the
+spacecraft in the orbital frame O, interactive versions of the paper's figures 6–9, of the
+momentum error and (gravity gradient on) of the libration figure 10, the carried bodies and the
+run's warnings as a table, and the scenario as a table. A result without rows gives the page
+without the view and the figures, saying "no rows".
+
+Everything drawn is read from the run's own columns (no call back into the core): the system
+centre of mass C from ``rCx_m..rCz_m``, a ring's outer winding radius and ring radius from
+``<name>_rL_m``/``<name>_rk_m``, a boom's length, a panel's angle, a slide's distance from
+``<name>_<coordinate>``; the only formulas are those of drawing geometry.
 
 The 3D view has two scenes with equal axes, both in O axes (x along the velocity, y the orbit
 normal, z the zenith) and turning with the simulated attitude Λ (``p_O = R(Λ) p_B``):
-the whole spacecraft to scale with its origin at the system centre of mass C (the 15 m ring
-dominates once deployed: that is the physics), and a close-up of the bus and drum with its origin
-at the carrier centre of mass C1. The bus is drawn as the uniform box with the carrier's mass and
-principal moments of inertia, the drum as a cylinder along body y at ``drum_center_m`` with the
-current outer winding radius r_L, and the ring as a circle of the current radius r_k in the body
-x–z plane, centre ``(a_x − r_L + r_k, a_y, a_z)``, tangent to the drum.
+the whole spacecraft to scale with its origin at C (a 15 m ring dominates once deployed: that is
+the physics), and, with carried bodies, a close-up of the bus with its origin at the carrier
+centre of mass C1. The bus is drawn as the uniform box with the carrier's mass and principal
+moments of inertia. A ring body: its drum a cylinder along body y at ``drum_center_m`` with the
+current outer winding radius r_L, the ring a circle of the current radius r_k in the body x–z
+plane, centre ``(a_x − r_L + r_k, a_y, a_z)``, tangent to the drum. A boom: its drum (bare core
+radius) along ``drum_axis``, the boom a line from the root A = D + r_0 (d × a) along d with the
+current length, r_0 the bare core radius (the columns have no outer winding radius of a boom, so
+the root sits up to the wound thickness inside the real tape exit), the tip mass a marker. A hinged
+panel: the rectangle of ``size_m`` (width along the hinge axis, height along the stowed offset
+cm − hinge point) centred at its stowed centre of mass, turned about the hinge line by the current
+angle (a marker at the turned centre of mass without ``size_m``). A slide: a box of ``size_m``
+(length along the slide direction, the height both ways across) at cm + x(t) direction (a marker
+without ``size_m``). A table body: a marker at its tabulated first moment over its mass, S(t)/m,
+read from its CSV (noted under the view when the file cannot be read). The frames spread over the
+whole run; the view opens at the first frame at/after every body's end of deployment.
 """
 
 from __future__ import annotations
