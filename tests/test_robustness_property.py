@@ -72,7 +72,7 @@ def test_generated_scenarios_run_or_are_refused_never_crash(changes):
         assert msg and "\n" not in msg and e.key
         return
     try:
-        res = dd.simulate(sc)
+        res = dd.simulate(sc, warn=False)  # cut-off programmes are expected here; the summary keeps them
     except dd.ConfigError as e:  # limits (rows/steps) are checked at run time
         assert "\n" not in str(e)
         return

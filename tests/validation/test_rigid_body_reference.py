@@ -29,6 +29,7 @@ T_END = 1000.0
 def rigid_scenario(base: dict, inertia, rate_rel, angles_deg=(0.0, 0.0, 0.0), **orbit) -> dict:
     changes = {
         "antenna": None,
+        "deployment": None,
         "spacecraft.inertia_kgm2": list(map(float, inertia)),
         "initial.rate_rel_orbital_rad_s": list(map(float, rate_rel)),
         "initial.krylov_angles_deg": list(map(float, angles_deg)),

@@ -10,6 +10,7 @@ use crate::mass::bodies::Bodies;
 use crate::mass::{CarriedBody, MassPropsProvider};
 use crate::math::{dcm_from_quat, krylov_to_quat, quat_norm2, quat_normalized, quat_to_krylov, unwrap_angle};
 use crate::scenario::{Method, ScenarioSpec};
+use crate::schema::fmt_val;
 use crate::torque::{gravity_gradient_b, jacobi_integral, zenith_angle_deg};
 use nalgebra::{Matrix3, Vector3};
 use serde_json::{json, Value};
@@ -631,22 +632,27 @@ pub fn run_with(
             deployment_complete: complete,
         });
     }
-    // RK4 resolution: warn when a step covers more than 0.01 rad of the fastest rotation seen,
-    // or more than 1/100 of the shortest ramp of a programme.
-    if method == Method::Rk4 && status != RunStatus::Failed {
+    // RK4 resolution (steps above 0.1 s): warn when a step covers more than 0.05 rad of the
+    // fastest rotation seen (RK4's relative phase error per step is about (hω)⁵/120, 3e-9 at
+    // 0.05 rad), or more than 1/20 of the shortest ramp of a programme.
+    if method == Method::Rk4 && status != RunStatus::Failed && s.step_s > 0.1 {
         let h = s.step_s;
         let fastest = obs.max_w.max(orbit.rate_rad_s);
-        if h * fastest > 0.01 {
+        if h * fastest > 0.05 {
             warnings.push(format!(
-                "simulation.step_s: {h} s covers {:.3} rad of the fastest rotation ({fastest:.4e} rad/s); RK4 needs <= 0.01 rad per step for a trustworthy result: use step_s <= {:.3e} s or method = \"dop853\"",
+                "simulation.step_s: {} s covers {:.3} rad of the fastest rotation ({:.4e} rad/s); RK4 needs <= 0.05 rad per step: use step_s <= {} s or method = \"dop853\"",
+                fmt_val(h),
                 h * fastest,
-                0.01 / fastest
+                fastest,
+                crate::schema::fmt_g4(0.05 / fastest)
             ));
         }
-        if h > min_ramp / 100.0 {
+        if h > min_ramp / 20.0 {
             warnings.push(format!(
-                "simulation.step_s: {h} s is coarser than 1/100 of the shortest programme ramp ({min_ramp} s); use step_s <= {:.3e} s",
-                min_ramp / 100.0
+                "simulation.step_s: {} s is coarser than 1/20 of the shortest programme ramp ({} s): use step_s <= {} s",
+                fmt_val(h),
+                fmt_val(min_ramp),
+                crate::schema::fmt_g4(min_ramp / 20.0)
             ));
         }
     }
