@@ -330,7 +330,7 @@ def test_figures_have_labelled_axes_and_log_scales(fast_result):
         assert fig.axes[-1].get_xlabel() == "time t [s]"
     assert plots.fig_inertia(fast_result).axes[0].get_yscale() == "log"
     assert plots.fig_momentum_error(fast_result).axes[0].get_yscale() == "log"
-    assert len(plots.fig_deployment(fast_result).axes) == 3
+    assert len(plots.fig_deployment(fast_result).axes) == 4
     assert "matplotlib.pyplot" not in sys.modules  # the object API only: no global state
 
 
