@@ -51,25 +51,8 @@ pub struct SpacecraftSpec {
     pub id: String,
 }
 
-/// `[antenna]`: the ring antenna unwound from a tape drum.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct AntennaSpec {
-    /// μ [kg/m].
-    pub tape_linear_density_kg_m: f64,
-    /// δ [m].
-    pub tape_thickness_m: f64,
-    /// b [m].
-    pub tape_width_m: f64,
-    /// R_k [m].
-    pub ring_radius_m: f64,
-    /// r0 [m].
-    pub drum_core_radius_m: f64,
-    /// J_d [kg m²].
-    pub drum_inertia_kgm2: f64,
-    /// D in B [m].
-    pub drum_center_m: [f64; 3],
-}
+/// `[antenna]`: the ring antenna unwound from a tape drum (the provider's own parameters).
+pub type AntennaSpec = RingAntennaParams;
 
 /// `[deployment]`: timing of the drum-angle programme of the `[antenna]` shorthand.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -363,7 +346,7 @@ impl ScenarioSpec {
                 ring_radius_m: 15.0,
                 drum_core_radius_m: 0.2,
                 drum_inertia_kgm2: 0.01,
-                drum_center_m: [1.0, 0.2, 0.2],
+                drum_center_m: Vector3::new(1.0, 0.2, 0.2),
             }),
             deployment: Some(DeploymentSpec {
                 start_s: 0.0,
@@ -494,7 +477,7 @@ impl ScenarioSpec {
         chk("antenna.ring_radius_m", a.ring_radius_m)?;
         chk("antenna.drum_core_radius_m", a.drum_core_radius_m)?;
         chk("antenna.drum_inertia_kgm2", a.drum_inertia_kgm2)?;
-        vec_bounded("antenna.drum_center_m", &a.drum_center_m, schema::MAX_LENGTH_M)?;
+        vec_bounded("antenna.drum_center_m", a.drum_center_m.as_slice(), schema::MAX_LENGTH_M)?;
         crate::bodyspec::check_thickness(
             "antenna.tape_thickness_m",
             "antenna.drum_core_radius_m",
@@ -512,15 +495,7 @@ impl ScenarioSpec {
                 format!("0 < ramp_s <= {} s", fmt_val(0.5 * d.duration_s)),
             ));
         }
-        let params = RingAntennaParams {
-            tape_linear_density_kg_m: a.tape_linear_density_kg_m,
-            tape_thickness_m: a.tape_thickness_m,
-            tape_width_m: a.tape_width_m,
-            ring_radius_m: a.ring_radius_m,
-            drum_core_radius_m: a.drum_core_radius_m,
-            drum_inertia_kgm2: a.drum_inertia_kgm2,
-            drum_center_m: Vector3::from(a.drum_center_m),
-        };
+        let params = *a;
         let timing =
             DeploymentTiming { start_s: d.start_s, duration_s: d.duration_s, ramp_s: d.ramp_s, shape: d.ramp_shape };
         crate::bodyspec::build_ring(params, crate::bodyspec::deployment_law(&timing), "antenna.ring_radius_m").map(Some)

@@ -27,8 +27,10 @@ use crate::math::{Jet, Jet1};
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::{PI, TAU};
 
-/// Physical parameters of the tape, ring and drum.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Physical parameters of the tape, ring and drum: also the `[antenna]` table of a scenario
+/// (the same struct, so the scenario and the provider cannot drift apart).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RingAntennaParams {
     /// Tape linear density μ [kg/m].
     pub tape_linear_density_kg_m: f64,
