@@ -4,9 +4,9 @@
 //! `cargo bench -p deploydyn-core`.
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use deploydyn_core::dynamics::{AttitudeDynamics, TorqueTerm, STATE_DIM_IMPULSE};
-use deploydyn_core::mass::bodies::Bodies;
 use deploydyn_core::integrate::rk4::rk4;
 use deploydyn_core::integrate::OdeSystem;
+use deploydyn_core::mass::bodies::Bodies;
 use deploydyn_core::mass::{MassPropsProvider, SystemProps};
 use deploydyn_core::math::krylov_to_quat;
 use deploydyn_core::orbit::CircularOrbit;

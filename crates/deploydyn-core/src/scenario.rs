@@ -145,12 +145,29 @@ pub struct OutputSpec {
     /// Zenith angle [deg] below which the last orbit counts as captured.
     #[serde(default = "default_capture")]
     pub capture_deg: f64,
+    /// Wanted attitude relative to O as Krylov angles [deg]; the summary then reports
+    /// `final_attitude_error_deg`, the rotation angle between B and it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_krylov_deg: Option<[f64; 3]>,
+    /// When the attitude error is taken: `"t_end"` (the last row) or `"deployment_end"` (the
+    /// first output row at or after the end of every programme).
+    #[serde(default = "default_target_at")]
+    pub target_at: String,
 }
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        OutputSpec { zenith_axis: default_axis(), capture_deg: default_capture() }
+        OutputSpec {
+            zenith_axis: default_axis(),
+            capture_deg: default_capture(),
+            target_krylov_deg: None,
+            target_at: default_target_at(),
+        }
     }
+}
+
+fn default_target_at() -> String {
+    "t_end".into()
 }
 
 fn default_axis() -> String {
@@ -567,6 +584,17 @@ impl ScenarioSpec {
         vec_finite("torque.constant_body_nm", &self.torque.constant_body_nm)?;
         self.zenith_axis_b()?;
         chk("output.capture_deg", self.output.capture_deg)?;
+        if let Some(t) = &self.output.target_krylov_deg {
+            vec_finite("output.target_krylov_deg", t)?;
+        }
+        if !matches!(self.output.target_at.as_str(), "t_end" | "deployment_end") {
+            return Err(CoreError::config(
+                "output.target_at",
+                schema::fmt_str(&self.output.target_at),
+                "is not a known choice",
+                schema::allowed("output.target_at"),
+            ));
+        }
         let s = &self.simulation;
         chk("simulation.t_end_s", s.t_end_s)?;
         chk("simulation.step_s", s.step_s)?;

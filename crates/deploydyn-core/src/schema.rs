@@ -345,6 +345,13 @@ pub const KEYS: &[KeyDoc] = &[
     k("output.capture_deg", Float, "deg", "zenith angle below which the last orbit counts as captured")
         .gt(0.0)
         .lt(90.0),
+    k(
+        "output.target_krylov_deg",
+        Vec3,
+        "deg",
+        "wanted attitude relative to O (roll, pitch, yaw); gives final_attitude_error_deg",
+    ),
+    k("output.target_at", Enum, "", "when the attitude error is taken").choices(&["t_end", "deployment_end"]),
     k("bodies.*.name", Name, "", "unique body name, used in column names and key paths").kinds(BODY_KINDS).req(),
     k("bodies.*.kind", Enum, "", "kind of carried body").choices(BODY_KINDS).kinds(BODY_KINDS).req(),
     k("bodies.*.tape_linear_density_kg_m", Float, "kg/m", "tape mass per length").gt(0.0).le(1e3).kinds(TAPE).req(),

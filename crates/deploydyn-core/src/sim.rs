@@ -8,7 +8,7 @@ use crate::integrate::rk4::rk4;
 use crate::integrate::{OdeSystem, SolveError, SolveStats};
 use crate::mass::bodies::Bodies;
 use crate::mass::{CarriedBody, MassPropsProvider};
-use crate::math::{dcm_from_quat, krylov_to_quat, quat_norm2, quat_normalized, quat_to_krylov, unwrap_angle};
+use crate::math::{dcm_from_quat, krylov_to_quat, quat_mul, quat_norm2, quat_normalized, quat_to_krylov, unwrap_angle};
 use crate::scenario::{Method, ScenarioSpec};
 use crate::schema::fmt_val;
 use crate::torque::{gravity_gradient_b, jacobi_integral, zenith_angle_deg};
@@ -180,6 +180,9 @@ pub struct Summary {
     pub jacobi_rel_drift: Option<f64>,
     /// The libration block (gravity gradient on).
     pub libration: Option<Libration>,
+    /// Rotation angle [deg] between B and `output.target_krylov_deg` (relative to O) at the
+    /// time `output.target_at` names, and that time [s].
+    pub attitude_error: Option<(f64, f64)>,
     /// Warnings (one line each, `key.path: what`).
     pub warnings: Vec<String>,
 }
@@ -242,6 +245,10 @@ impl Summary {
             if let Some(g) = self.max_gg_torque_nm {
                 o.insert("max_gg_torque_nm".into(), json!(g));
                 o.insert("jacobi_rel_drift".into(), opt(self.jacobi_rel_drift));
+            }
+            if let Some((e, t)) = self.attitude_error {
+                o.insert("final_attitude_error_deg".into(), json!(e));
+                o.insert("attitude_error_t_s".into(), json!(t));
             }
             if let Some(l) = &self.libration {
                 o.insert(
@@ -330,6 +337,9 @@ struct Observer {
     max_dj: f64,
     jacobi_rows: u64,
     zenith: Vec<(f64, f64)>,
+    /// Attitude at the first row at or after `error_at_s` (NaN: not yet).
+    error_at_s: f64,
+    error_q: Option<(f64, [f64; 4])>,
     cancel: Option<Arc<AtomicBool>>,
 }
 
@@ -368,6 +378,9 @@ impl Observer {
         for i in 0..self.body_peak_kr.len() {
             let h = self.model.bodies.body_props(i, t).h_rel_kgm2_s.norm();
             self.body_peak_kr[i] = self.body_peak_kr[i].max(h);
+        }
+        if self.error_q.is_none() && t >= self.error_at_s {
+            self.error_q = Some((t, qn));
         }
         let deg = ang.map(f64::to_degrees);
         self.last = FinalState { t_s: t, q, krylov_deg: deg, omega_rad_s: [w.x, w.y, w.z] };
@@ -546,6 +559,8 @@ pub fn run_with(
         max_dj: 0.0,
         jacobi_rows: 0,
         zenith: vec![],
+        error_at_s: if spec.output.target_at == "deployment_end" { static_after.max(0.0) } else { s.t_end_s },
+        error_q: None,
         cancel: opts.cancel.clone(),
     };
     let t_end = s.t_end_s;
@@ -680,6 +695,17 @@ pub fn run_with(
         None
     };
     let imp = obs.last_impulse;
+    let attitude_error = match (spec.output.target_krylov_deg, obs.error_q.or(Some((obs.last.t_s, obs.last.q)))) {
+        (Some(a), Some((t, q))) if obs.n_rows > 0 => {
+            let a = a.map(f64::to_radians);
+            let qt = krylov_to_quat(a[0], a[1], a[2]);
+            // δ = q_t* ∘ Λ; angle = 2 atan2(|vec δ|, |scalar δ|): accurate near 0 and 180 deg.
+            let d = quat_mul(&[qt[0], -qt[1], -qt[2], -qt[3]], &quat_normalized(&q));
+            let v = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
+            Some(((2.0 * v.atan2(d[0].abs())).to_degrees(), t))
+        }
+        _ => None,
+    };
     Ok(RunOutput {
         summary: Summary {
             status,
@@ -703,6 +729,7 @@ pub fn run_with(
             max_gg_torque_nm: gg.map(|_| obs.max_gg),
             jacobi_rel_drift: if gg.is_some() { jacobi_rel } else { None },
             libration,
+            attitude_error,
             warnings,
         },
         columns,

@@ -657,3 +657,28 @@ fn cancel_flag_stops_a_run() {
     assert!(returned >= set_at, "the run ended before the flag was set");
     assert!(latency < Duration::from_secs(1), "{latency:?}");
 }
+
+/// `final_attitude_error_deg`: zero against the run's own final Krylov angles (to 1e-9 deg) and
+/// exactly 5 deg against a target 5 deg further in pitch (R = Ry(θ)Rx(φ)Rz(ψ), so the offset is
+/// the rotation Ry(5°) itself); at "deployment_end" the time is the first row after every
+/// programme has ended.
+#[test]
+fn attitude_error_against_a_target() {
+    let mut s = ScenarioSpec::paper();
+    s.simulation.method = Method::Dop853;
+    s.simulation.t_end_s = 320.0;
+    let base = run(&s, false).unwrap().summary;
+    let k = base.final_state.krylov_deg;
+    s.output.target_krylov_deg = Some(k);
+    let e0 = run(&s, false).unwrap().summary.attitude_error.unwrap();
+    assert!(e0.0 < 1e-9, "{e0:?}");
+    assert_eq!(e0.1, 320.0);
+    s.output.target_krylov_deg = Some([k[0], k[1] + 5.0, k[2]]);
+    let e5 = run(&s, false).unwrap().summary.attitude_error.unwrap();
+    assert!((e5.0 - 5.0).abs() < 1e-9, "{e5:?}");
+    s.output.target_at = "deployment_end".into();
+    let ed = run(&s, false).unwrap().summary.attitude_error.unwrap();
+    assert_eq!(ed.1, 300.0);
+    s.output.target_at = "whenever".into();
+    assert!(s.validate().is_err());
+}
