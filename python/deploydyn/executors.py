@@ -10,6 +10,8 @@ from __future__ import annotations
 import io
 import os
 import queue
+import re
+import socket
 import sys
 import threading
 import time
@@ -19,13 +21,74 @@ from typing import Any
 import numpy as np
 
 from ._version import __version__
-from .errors import SweepInterrupted, SweepRuntimeError
+from .errors import SweepError, SweepInterrupted, SweepRuntimeError
 from .ledger import metrics_from_summary
 from .results import COLUMNS
 
-__all__ = ["ChunkResult", "engine_busy"]
+__all__ = ["MAX_THREADS", "ChunkResult", "check_scheduler", "engine_busy"]
 
 _ENGINE_THREAD = "deploydyn-sweep-engine"
+
+#: Most core threads a sweep may ask for per chunk (``--threads``); locally the core also caps
+#: them at the number of CPUs (with a warning from the run loop).
+MAX_THREADS = 1024
+#: Default port of a Dask scheduler.
+DASK_PORT = 8786
+#: Seconds the TCP probe of ``--scheduler`` waits for an answer before giving up.
+PROBE_TIMEOUT_S = 10.0
+
+_SCHEDULER_RE = re.compile(
+    r"^(?:(?P<scheme>[A-Za-z][A-Za-z0-9+.-]*)://)?"
+    r"(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+)(?::(?P<port>\d{1,5}))?/?$"
+)
+
+
+def check_scheduler(url: str) -> tuple[str, int]:
+    """``(host, port)`` of a ``--scheduler`` address: ``tcp://host[:port]`` or ``host[:port]``.
+
+    Other Dask protocols (``inproc://`` is in-process only, ``tls://`` needs certificates this
+    command has no options for, ``ucx://`` a UCX build) are refused with :class:`SweepError`.
+    """
+    allowed = f"tcp://host:port or host:port (port 1-65535, default {DASK_PORT})"
+    text = str(url).strip()
+    m = _SCHEDULER_RE.match(text)
+    if m is None:
+        raise SweepError("--scheduler", url, "is not a scheduler address", allowed)
+    scheme = (m["scheme"] or "tcp").lower()
+    if scheme != "tcp":
+        raise SweepError(
+            "--scheduler", url, f"uses the protocol {scheme}://, which deploydyn sweep does not support", allowed
+        )
+    port = int(m["port"]) if m["port"] else DASK_PORT
+    if not 1 <= port <= 65535:
+        raise SweepError("--scheduler", url, f"has the port {port}, outside 1-65535", allowed)
+    return m["host"].strip("[]"), port
+
+
+def _probe(url: str, stop: threading.Event | None = None) -> None:
+    """Fail fast when nothing answers at the scheduler's address (a refused connection is known
+    at once; ``distributed.Client`` would retry it until its connect timeout)."""
+    host, port = check_scheduler(url)
+    try:
+        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
+    except socket.gaierror as e:
+        raise SweepRuntimeError(f"--scheduler {url}: cannot resolve {host!r} ({e.strerror or e})") from None
+    last: OSError | None = None
+    for family, kind, proto, _, addr in infos:
+        with socket.socket(family, kind, proto) as sock:
+            sock.settimeout(PROBE_TIMEOUT_S)
+            try:
+                sock.connect(addr)
+                return
+            except OSError as e:
+                last = e
+    what = "timed out" if isinstance(last, (TimeoutError, socket.timeout)) else (
+        (last.strerror or str(last)).lower() if last is not None else "no address"
+    )
+    raise SweepRuntimeError(
+        f"--scheduler {url}: cannot connect to {host} port {port} ({what}); "
+        "allowed: the address of a running Dask scheduler"
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -249,11 +312,17 @@ class _Dask:
             import dask
 
             timeout = dask.config.get("distributed.comm.timeouts.connect")
+            _probe(self._scheduler)
             try:
                 self.client = distributed.Client(self._scheduler, timeout=timeout)
             except (OSError, TimeoutError) as e:
                 raise SweepRuntimeError(
                     f"--scheduler {self._scheduler}: cannot connect within {timeout} ({type(e).__name__}: {e})"
+                ) from None
+            except Exception as e:  # noqa: BLE001 - something answers, but not a Dask scheduler
+                raise SweepRuntimeError(
+                    f"--scheduler {self._scheduler}: the server there does not answer as a Dask "
+                    f"scheduler ({type(e).__name__}: {' '.join(str(e).split())[:200]})"
                 ) from None
         self._check_workers()
 
@@ -344,6 +413,8 @@ class _Dask:
 
     def close(self) -> None:
         if self._starter is not None and self._starter.is_alive():
+            if self._n_local is None:
+                return  # still connecting to a scheduler: nothing of ours to stop; abandon it
             self._starter.join(60)  # a cluster half started cannot be stopped; let it finish
         if self._own_client and self.client is not None:
             try:

@@ -17,6 +17,15 @@ Rows are written with ``INSERT OR IGNORE`` (a chunk that Dask computed twice add
 committed once per chunk, so an interrupted sweep keeps every completed chunk and a rerun skips
 the ``run_id`` s already present.
 
+One driver at a time: :class:`SweepLock` holds an advisory ``flock`` on ``DIR/.sweep.lock``
+for the whole run; a second driver on the same directory is refused at once. The kernel
+releases the lock when the holder exits in any way (also SIGKILL or a crash), so a lock file left
+behind is never stale: the next driver takes it.
+
+A fault of the file (disk full, an immutable or read-only file, damaged pages) raises
+:class:`LedgerIOError`, one line naming the file and the fault; SQLite rolls the failing chunk
+back, so the ledger stays as it was before the failing write.
+
 Decimated time series (``metrics.timeseries_every_s > 0``) are ``DIR/timeseries/run_<id>.npz``.
 :func:`load_sweep` and :func:`load_timeseries` read a sweep directory back (pandas is imported
 only by :func:`load_sweep`); ``deploydyn.sweeps`` re-exports both.
@@ -24,26 +33,35 @@ only by :func:`load_sweep`); ``deploydyn.sweeps`` re-exports both.
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import fcntl
 import json
 import math
 import os
 import sqlite3
-from collections.abc import Iterable, Mapping, Sequence
+import time
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .errors import SweepError
+from .errors import SweepError, SweepRuntimeError
 
 __all__ = [
     "LEDGER_NAME",
+    "LOCK_NAME",
     "METRICS",
     "METRIC_DOCS",
     "SCHEMA_VERSION",
     "TIMESERIES_DIR",
     "Ledger",
+    "LedgerBusy",
     "LedgerError",
+    "LedgerIOError",
+    "SweepLock",
+    "io_faults",
     "ledger_path",
     "load_sweep",
     "load_timeseries",
@@ -53,6 +71,8 @@ __all__ = [
 ]
 
 LEDGER_NAME = "sweep.sqlite"
+#: The advisory lock file of a running driver (``flock``; holds its pid and start time).
+LOCK_NAME = ".sweep.lock"
 #: Folder of the decimated time series, ``run_<id>.npz`` each.
 TIMESERIES_DIR = "timeseries"
 SCHEMA_VERSION = "1"
@@ -81,8 +101,124 @@ class LedgerError(ValueError):
         super().__init__(" ".join(str(message).split()))
 
 
+class LedgerIOError(SweepRuntimeError):
+    """The ledger file cannot be read or written (disk full, immutable or read-only file,
+    damaged pages): one line naming the file and the fault. The CLI exits with code 1."""
+
+
+class LedgerBusy(SweepError):
+    """Another driver holds the directory's lock (the CLI exits with code 2 at once)."""
+
+
 def ledger_path(directory: str | os.PathLike[str]) -> Path:
     return Path(directory) / LEDGER_NAME
+
+
+def _fault(e: BaseException) -> str:
+    if isinstance(e, OSError):
+        return e.strerror or str(e)
+    return " ".join(str(e).split()) or type(e).__name__
+
+
+@contextlib.contextmanager
+def io_faults(path: str | os.PathLike[str], doing: str) -> Iterator[None]:
+    """Turn ``sqlite3.Error`` and ``OSError`` into :class:`LedgerIOError` naming ``path``."""
+    try:
+        yield
+    except (sqlite3.Error, OSError) as e:
+        raise LedgerIOError(f"{os.fspath(path)}: cannot {doing} ({_fault(e)})") from None
+
+
+class SweepLock:
+    """An exclusive advisory lock on ``DIR/.sweep.lock`` for one sweep driver.
+
+    ``flock`` locks belong to the open file: the kernel drops them when the process exits for
+    any reason, so a crashed driver never leaves a lock that blocks the next one (the pid in the
+    file is only shown in the refusal). :meth:`release` unlinks the file while still holding the
+    lock; :meth:`acquire` checks that the file it locked is still the one at the path.
+    """
+
+    def __init__(self, directory: Path, fd: int, created_dir: bool) -> None:
+        self.directory = directory
+        self.path = directory / LOCK_NAME
+        self._fd: int | None = fd
+        self.created_dir = created_dir
+
+    @classmethod
+    def acquire(cls, directory: str | os.PathLike[str], label: str = "--out") -> SweepLock:
+        d = Path(directory)
+        created = False
+        with io_faults(d, "create the sweep directory"):
+            if not d.exists():
+                try:
+                    d.mkdir(parents=True)
+                    created = True
+                except FileExistsError:
+                    pass
+        path = d / LOCK_NAME
+        for _ in range(100):
+            with io_faults(path, "open the lock file"):
+                fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError as e:
+                holder = ""
+                try:
+                    holder = os.pread(fd, 200, 0).decode("ascii", "replace").strip()
+                except OSError:
+                    pass
+                os.close(fd)
+                if e.errno not in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+                    raise LedgerIOError(f"{path}: cannot lock ({_fault(e)})") from None
+                who = f" ({holder})" if holder else ""
+                raise LedgerBusy(
+                    label,
+                    message=f"{label} {d}: is in use by another deploydyn sweep{who}; allowed: one "
+                    "sweep per directory at a time: wait for it to end, or choose another --out",
+                ) from None
+            try:
+                same = os.fstat(fd).st_ino == os.stat(path).st_ino
+            except FileNotFoundError:
+                same = False
+            if not same:  # the holder before us unlinked it: lock the new file
+                os.close(fd)
+                continue
+            try:
+                os.ftruncate(fd, 0)
+                os.pwrite(
+                    fd,
+                    f"pid {os.getpid()}, since {time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}\n".encode(),
+                    0,
+                )
+            except OSError:  # a full disk: the lock holds anyway, the text is only informative
+                pass
+            return cls(d, fd, created)
+        raise LedgerIOError(f"{path}: cannot lock (the file keeps being replaced)")  # pragma: no cover
+
+    def release(self, *, remove_dir: bool = False) -> None:
+        """Unlink the lock file and drop the lock; ``remove_dir``: also remove the directory
+        when this driver created it and it is empty (a sweep that wrote nothing)."""
+        if self._fd is None:
+            return
+        try:
+            try:
+                os.unlink(self.path)
+            except OSError:
+                pass
+            if remove_dir and self.created_dir:
+                try:
+                    self.directory.rmdir()
+                except OSError:
+                    pass
+        finally:
+            os.close(self._fd)
+            self._fd = None
+
+    def __enter__(self) -> SweepLock:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
 
 
 def quote_ident(name: str) -> str:
@@ -115,6 +251,11 @@ def metrics_from_summary(summary: Mapping[str, Any]) -> tuple[Any, ...]:
     evals = summary.get("rhs_evals")
     status = str(summary.get("status") or "failed")
     message = summary.get("message")
+    clean = None if message is None else " ".join(str(message).split())
+    n_rows = summary.get("n_rows")
+    if status == "failed" and (not isinstance(n_rows, int) or n_rows == 0 or not final):
+        # no row was computed: the core's accumulators are their initial zeros, not values
+        return (*(None for _ in METRICS), status, clean)
     return (
         _finite(kry[0]),
         _finite(kry[1]),
@@ -127,7 +268,7 @@ def metrics_from_summary(summary: Mapping[str, Any]) -> tuple[Any, ...]:
         _finite(summary.get("engine_wall_s")),
         int(evals) if isinstance(evals, int) and not isinstance(evals, bool) else None,
         status,
-        None if message is None else " ".join(str(message).split()),
+        clean,
     )
 
 
@@ -186,24 +327,32 @@ class Ledger:
     ) -> Ledger:
         """Create ``DIR/sweep.sqlite`` (``params``: column name -> "REAL" | "TEXT")."""
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
         path = d / LEDGER_NAME
-        for suffix in ("", "-wal", "-shm", "-journal"):
-            p = Path(str(path) + suffix)
-            if p.exists():
-                p.unlink()
-        con = _connect(path)
         coldefs = ["run_id INTEGER PRIMARY KEY"]
         coldefs += [f"{quote_ident(k)} {t}" for k, t in params.items()]
         coldefs += [f"{quote_ident(m)} {METRIC_DOCS[m][0]}" for m in METRICS]
         coldefs += ["status TEXT NOT NULL", "error TEXT"]
-        with con:
-            con.execute("CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)")
-            con.execute(f"CREATE TABLE runs ({', '.join(coldefs)})")
-            con.executemany(
-                "INSERT INTO meta (key, value) VALUES (?, ?)",
-                [("schema_version", SCHEMA_VERSION), *((str(k), str(v)) for k, v in meta.items())],
-            )
+        con = None
+        try:
+            with io_faults(path, "create the ledger"):
+                d.mkdir(parents=True, exist_ok=True)
+                remove_files(path)
+                con = _connect(path)
+                with con:
+                    con.execute("CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)")
+                    con.execute(f"CREATE TABLE runs ({', '.join(coldefs)})")
+                    con.executemany(
+                        "INSERT INTO meta (key, value) VALUES (?, ?)",
+                        [("schema_version", SCHEMA_VERSION), *((str(k), str(v)) for k, v in meta.items())],
+                    )
+        except BaseException:
+            if con is not None:
+                con.close()
+            try:  # a ledger half created is no ledger: leave none
+                remove_files(path)
+            except OSError:
+                pass
+            raise
         return cls(con, path, list(params))
 
     @classmethod
@@ -215,7 +364,8 @@ class Ledger:
                 f"{path}: no sweep ledger here; allowed: a directory written by deploydyn sweep"
             )
         params = [p["key"] for p in json.loads(meta.get("parameters", "[]"))]
-        return cls(_connect(path), path, params)
+        with io_faults(path, "open the ledger"):
+            return cls(_connect(path), path, params)
 
     def close(self) -> None:
         try:
@@ -231,35 +381,63 @@ class Ledger:
 
     # -- content ---------------------------------------------------------------------------
     def set_meta(self, items: Mapping[str, str]) -> None:
-        with self._con:
+        with io_faults(self.path, "write the ledger"), self._con:
             self._con.executemany(
                 "INSERT OR REPLACE INTO meta (key, value) VALUES (?, ?)",
                 [(str(k), str(v)) for k, v in items.items()],
             )
 
     def meta(self) -> dict[str, str]:
-        return {str(k): str(v) for k, v in self._con.execute("SELECT key, value FROM meta")}
+        with io_faults(self.path, "read the ledger"):
+            return {str(k): str(v) for k, v in self._con.execute("SELECT key, value FROM meta")}
 
     def done_ids(self) -> set[int]:
-        return {int(r[0]) for r in self._con.execute("SELECT run_id FROM runs")}
+        with io_faults(self.path, "read the ledger"):
+            return {int(r[0]) for r in self._con.execute("SELECT run_id FROM runs")}
 
     def status_counts(self) -> dict[str, int]:
         """Rows per status, e.g. ``{"ok": 998, "failed": 2}``."""
-        rows = self._con.execute("SELECT status, COUNT(*) FROM runs GROUP BY status").fetchall()
+        with io_faults(self.path, "read the ledger"):
+            rows = self._con.execute("SELECT status, COUNT(*) FROM runs GROUP BY status").fetchall()
         return {str(k): int(v) for k, v in rows}
 
     def count(self) -> int:
-        return int(self._con.execute("SELECT COUNT(*) FROM runs").fetchone()[0])
+        with io_faults(self.path, "read the ledger"):
+            return int(self._con.execute("SELECT COUNT(*) FROM runs").fetchone()[0])
 
     def add_chunk(self, rows: Iterable[Sequence[Any]]) -> int:
         """Insert one chunk of rows (run_id, params..., metrics..., status, error) and commit.
 
         Returns the number of rows actually added (rows whose run_id is present are ignored).
+        A fault rolls the whole chunk back and raises :class:`LedgerIOError`.
         """
-        with self._con:
+        with io_faults(self.path, "write the ledger"), self._con:
             before = self._con.total_changes
             self._con.executemany(self._insert, rows)
             return self._con.total_changes - before
+
+
+def remove_files(path: Path) -> None:
+    """Remove a ledger file and its WAL, shared-memory and journal files."""
+    for suffix in ("", "-wal", "-shm", "-journal"):
+        p = Path(str(path) + suffix)
+        if p.exists() or p.is_symlink():
+            p.unlink()
+
+
+def status_counts_on_disk(directory: str | os.PathLike[str]) -> dict[str, int]:
+    """Rows per status read through a new connection from the file now at ``DIR/sweep.sqlite``
+    (what the final report states is what the file holds)."""
+    path = ledger_path(directory)
+    if not path.is_file():
+        raise LedgerIOError(f"{path}: has disappeared during the sweep")
+    with io_faults(path, "read the ledger"):
+        con = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=30.0)
+        try:
+            rows = con.execute("SELECT status, COUNT(*) FROM runs GROUP BY status").fetchall()
+        finally:
+            con.close()
+    return {str(k): int(v) for k, v in rows}
 
 
 # --------------------------------------------------------------------------------------------
@@ -278,14 +456,15 @@ def _read_ledger(
             str(d),
             message=f"{d}: no sweep ledger ({LEDGER_NAME}) here; allowed: a directory written by deploydyn sweep",
         )
-    con = sqlite3.connect(f"file:{ledger_path(d)}?mode=ro", uri=True, timeout=30.0)
-    try:
-        cur = con.execute("SELECT * FROM runs ORDER BY run_id")
-        names = [c[0] for c in cur.description]
-        rows = cur.fetchall()
-        types = {str(r[1]): str(r[2]).upper() for r in con.execute("PRAGMA table_info(runs)")}
-    finally:
-        con.close()
+    with io_faults(ledger_path(d), "read the ledger"):
+        con = sqlite3.connect(f"file:{ledger_path(d)}?mode=ro", uri=True, timeout=30.0)
+        try:
+            cur = con.execute("SELECT * FROM runs ORDER BY run_id")
+            names = [c[0] for c in cur.description]
+            rows = cur.fetchall()
+            types = {str(r[1]): str(r[2]).upper() for r in con.execute("PRAGMA table_info(runs)")}
+        finally:
+            con.close()
     return meta, names, rows, types
 
 
@@ -330,5 +509,8 @@ def load_timeseries(directory: str | os.PathLike[str], run_id: int) -> dict[str,
             str(p),
             message=f"{p}: no time series for run {run_id} (metrics.timeseries_every_s = 0, or the run is not done)",
         )
-    with np.load(p, allow_pickle=False) as z:
-        return {k: z[k] for k in z.files}
+    try:
+        with np.load(p, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError) as e:
+        raise LedgerIOError(f"{p}: cannot be read ({' '.join(str(e).split())})") from None

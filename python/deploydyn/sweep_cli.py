@@ -120,7 +120,13 @@ class _Stop(threading.Event):
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from .config import ConfigError
-    from .sweeps import DEFAULT_CHUNK, SweepInterrupted, SweepRuntimeError, engine_busy, run_sweep
+    from .sweeps import (
+        DEFAULT_CHUNK,
+        SweepInterrupted,
+        SweepRuntimeError,
+        engine_busy,
+        run_sweep,
+    )
 
     stop = _Stop()
 
@@ -166,6 +172,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     except SweepRuntimeError as e:
         _err(str(e))
+        if engine_busy():  # a fault while the engine thread is inside the core: do not wait
+            sys.stdout.flush()
+            os._exit(EXIT_FAILED)
         return EXIT_FAILED
     finally:
         for sig, h in old.items():
@@ -211,13 +220,16 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
-    from .sweeps import SweepError, plot_sweep
+    from .sweeps import SweepError, SweepRuntimeError, plot_sweep
 
     try:
         path = plot_sweep(args.directory, args.x, args.y, args.z, agg=args.agg, output=args.output)
     except SweepError as e:
         _err(str(e))
         return EXIT_USAGE
+    except SweepRuntimeError as e:
+        _err(str(e))
+        return EXIT_FAILED
     print(path)
     return EXIT_OK
 

@@ -32,7 +32,6 @@ import threading
 import tomllib
 import zlib
 from collections.abc import Iterable, Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -44,10 +43,15 @@ from .errors import ConfigError, SweepError, SweepInterrupted
 from .ledger import TIMESERIES_DIR
 from .results import COLUMNS
 
-__all__ = ["MAX_RUNS", "Param", "Sweep", "canonical_key"]
+__all__ = ["MAX_DEPTH", "MAX_FILE_BYTES", "MAX_RUNS", "Param", "Sweep", "canonical_key"]
 
 #: Most runs one sweep file may plan (their specs are held in memory, about 1 kB each).
 MAX_RUNS = 1_000_000
+#: Largest sweep (and base scenario) file read, in bytes (16 MiB): ``/dev/zero`` or a huge file
+#: is refused instead of being read until memory runs out.
+MAX_FILE_BYTES = 16 * 1024 * 1024
+#: Deepest nesting of tables and arrays accepted in a sweep file (a scenario needs 4).
+MAX_DEPTH = 32
 
 _TOP_KEYS = ("base", "sampling", "vary", "metrics")
 _SAMPLING_KEYS = ("mode", "n", "seed")
@@ -57,6 +61,68 @@ _DISTS = ("uniform", "normal", "values")
 
 def _bad(key: str, value: Any, problem: str, allowed: str = "") -> SweepError:
     return SweepError(key, value, problem, allowed)
+
+
+def _depth(data: Any, limit: int) -> int:
+    """Nesting depth of tables and arrays, counted without recursion, stopping past ``limit``."""
+    deepest = 0
+    stack: list[tuple[Any, int]] = [(data, 1)]
+    while stack:
+        v, d = stack.pop()
+        if isinstance(v, Mapping):
+            items: Iterable[Any] = v.values()
+        elif isinstance(v, list):
+            items = v
+        else:
+            continue
+        deepest = max(deepest, d)
+        if deepest > limit:
+            return deepest
+        stack.extend((x, d + 1) for x in items)
+    return deepest
+
+
+def _read_capped(p: str, what: str) -> bytes:
+    """The bytes of a regular file of at most :data:`MAX_FILE_BYTES` (SweepError otherwise)."""
+    import stat
+
+    try:
+        st = os.stat(p)
+    except FileNotFoundError:
+        raise SweepError(p, message=f"{p}: {what} not found; allowed: a path to a TOML file") from None
+    except OSError as e:
+        raise SweepError(p, message=f"{p}: cannot read ({e.strerror or e}); allowed: a readable TOML file") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise SweepError(p, message=f"{p}: is a directory, expected a {what}; allowed: a path to a TOML file")
+    if not stat.S_ISREG(st.st_mode):
+        raise SweepError(p, message=f"{p}: is not a regular file; allowed: a {what} (a TOML text file)")
+    try:
+        with open(p, "rb") as fh:
+            raw = fh.read(MAX_FILE_BYTES + 1)
+    except OSError as e:
+        raise SweepError(p, message=f"{p}: cannot read ({e.strerror or e}); allowed: a readable TOML file") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise SweepError(
+            p, message=f"{p}: is larger than {MAX_FILE_BYTES} bytes; allowed: a {what} of at most 16 MiB"
+        )
+    return raw
+
+
+def _loads(text: str, where: str) -> dict[str, Any]:
+    """``tomllib.loads`` with one-line errors for bad TOML and for absurd nesting."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise SweepError(where, message=f"{where}: invalid TOML ({e}); allowed: a TOML sweep file") from None
+    except RecursionError:
+        data = None
+    if data is None or _depth(data, MAX_DEPTH) > MAX_DEPTH:
+        raise SweepError(
+            where,
+            message=f"{where}: nests tables or arrays deeper than {MAX_DEPTH} levels; "
+            f"allowed: at most {MAX_DEPTH} levels (a sweep file needs 3)",
+        )
+    return data
 
 
 def _vary_path(key: Any) -> keypath.KeyPath | None:
@@ -120,18 +186,11 @@ class Sweep:
     @classmethod
     def from_file(cls, path: str | os.PathLike[str]) -> Sweep:
         p = os.fspath(path)
-        try:
-            raw = Path(p).read_bytes()
-        except FileNotFoundError:
-            raise SweepError(p, message=f"{p}: sweep file not found") from None
-        except IsADirectoryError:
-            raise SweepError(p, message=f"{p}: is a directory, expected a sweep TOML file") from None
-        except OSError as e:
-            raise SweepError(p, message=f"{p}: cannot read ({e.strerror or e})") from None
+        raw = _read_capped(p, "sweep file")
         try:
             text = raw.decode("utf-8")
         except UnicodeDecodeError as e:
-            raise SweepError(p, message=f"{p}: is not UTF-8 text ({e})") from None
+            raise SweepError(p, message=f"{p}: is not UTF-8 text ({e}); allowed: a UTF-8 TOML file") from None
         return cls.from_toml_str(text, base_dir=os.path.dirname(os.path.abspath(p)), path=p)
 
     @classmethod
@@ -139,10 +198,7 @@ class Sweep:
         cls, text: str, *, base_dir: str | os.PathLike[str] = ".", path: str | None = None
     ) -> Sweep:
         where = path or "sweep"
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as e:
-            raise SweepError(where, message=f"{where}: invalid TOML ({e})") from None
+        data = _loads(text, where)
         sha = hashlib.sha256(text.encode("utf-8")).hexdigest()
         return _parse(data, text=text, sha=sha, base_dir=os.fspath(base_dir), path=path)
 
@@ -174,6 +230,10 @@ class Sweep:
             else:
                 idx = rng.integers(0, len(p.args), n)
                 cols.append([p.args[int(i)] for i in idx])
+            if p.dist != "values":
+                bad = next((x for x in cols[-1] if not math.isfinite(x)), None)
+                if bad is not None:  # pragma: no cover - the parser bounds the distributions
+                    raise _bad(f"vary.{json.dumps(p.key)}", bad, "drew a value that is not finite", "narrower bounds")
         return list(zip(*cols, strict=True)) if cols else [() for _ in range(n)]
 
     def scenario(self, values: Sequence[Any]) -> Scenario:
@@ -256,10 +316,29 @@ def _parse_base(value: Any, base_dir: str) -> tuple[Scenario, str]:
             '"paper" or a path to a scenario TOML file',
         )
     p = value if os.path.isabs(value) else os.path.join(base_dir, value)
+    where = f"base = {json.dumps(value)}"
     try:
-        return Scenario.from_toml(p), value
+        text = _read_capped(p, "scenario file").decode("utf-8")
+    except SweepError as e:
+        raise SweepError("base", message=f"{where}: {e.message}") from None
+    except UnicodeDecodeError as e:
+        raise SweepError("base", message=f"{where}: {p}: is not UTF-8 text ({e}); allowed: a UTF-8 TOML file") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise SweepError("base", message=f"{where}: {p}: invalid TOML ({e}); allowed: a scenario TOML file") from None
+    except RecursionError:
+        data = None
+    if data is None or _depth(data, MAX_DEPTH) > MAX_DEPTH:
+        raise SweepError(
+            "base",
+            message=f"{where}: {p}: nests tables or arrays deeper than {MAX_DEPTH} levels; "
+            f"allowed: at most {MAX_DEPTH} levels (a scenario needs 4)",
+        )
+    try:
+        return Scenario.from_dict(data, base_dir=os.path.dirname(os.path.abspath(p))), value
     except ConfigError as e:
-        raise SweepError("base", message=f"base = {json.dumps(value)}: {e.message}") from None
+        raise SweepError("base", message=f"{where}: {e.message}") from None
 
 
 def _parse_param(raw_key: Any, spec: Any, base: Scenario, mode: str, known: Sequence[str]) -> Param:
@@ -359,6 +438,12 @@ def _parse_param(raw_key: Any, spec: Any, base: Scenario, mode: str, known: Sequ
             raise _bad(dwhere, arg, "needs lo < hi", "[lo, hi] with lo < hi")
         if dist == "normal" and not b > 0:
             raise _bad(dwhere, arg, "needs std > 0", "[mean, std] with std > 0")
+        if dist == "uniform" and not math.isfinite(b - a):
+            raise _bad(dwhere, arg, "is wider than double range (hi - lo overflows)", "[lo, hi] with hi - lo <= 1.7e308")
+        if dist == "normal" and not math.isfinite(abs(a) + 40.0 * b):
+            raise _bad(
+                dwhere, arg, "can draw values beyond double range", "[mean, std] with |mean| + 40 std <= 1.7e308"
+            )
         return Param(key, dist, (a, b), sql_type)
     if not isinstance(arg, list) or not arg:
         raise _bad(dwhere, arg, "is not a non-empty array", "an array of one or more values")

@@ -18,7 +18,6 @@ import dataclasses
 import json
 import math
 import os
-import re
 import shutil
 import sys
 import threading
@@ -31,9 +30,11 @@ from ._version import __version__
 from .config import ConfigError, Scenario  # noqa: F401 - re-exported
 from .errors import SweepError, SweepInterrupted, SweepRuntimeError
 from .executors import (
+    MAX_THREADS,
     ChunkResult,
     _Dask,
     _Local,
+    check_scheduler,
     engine_busy,  # noqa: F401 - re-exported (the CLI uses it)
 )
 from .ledger import (  # noqa: F401 - LEDGER_NAME, LedgerError, metrics_from_summary: re-exported
@@ -42,11 +43,16 @@ from .ledger import (  # noqa: F401 - LEDGER_NAME, LedgerError, metrics_from_sum
     TIMESERIES_DIR,
     Ledger,
     LedgerError,
+    LedgerIOError,
+    SweepLock,
+    io_faults,
     ledger_path,
     load_sweep,
     load_timeseries,
     metrics_from_summary,
     read_meta,
+    remove_files,
+    status_counts_on_disk,
 )
 from .sweep_plots import plot_sweep
 from .sweep_spec import (
@@ -244,13 +250,29 @@ def _existing(out: Path, sw: Sweep, restart: bool) -> tuple[dict[str, str] | Non
 
 
 def _remove_ledger(out: Path) -> None:
-    for suffix in ("", "-wal", "-shm", "-journal"):
-        p = Path(str(ledger_path(out)) + suffix)
-        if p.exists():
-            p.unlink()
-    ts = out / TIMESERIES_DIR
-    if ts.is_dir():
-        shutil.rmtree(ts)
+    with io_faults(ledger_path(out), "remove the old ledger"):
+        remove_files(ledger_path(out))
+        ts = out / TIMESERIES_DIR
+        if ts.is_dir():
+            shutil.rmtree(ts)
+
+
+def _write_npz(ts_dir: Path, rid: int, blob: bytes) -> Path:
+    """``DIR/timeseries/run_<rid>.npz`` through a temporary file that never outlives a fault."""
+    target = ts_dir / f"run_{rid}.npz"
+    tmp = ts_dir / f".run_{rid}.npz.tmp-{os.getpid()}"
+    try:
+        with io_faults(target, "write the time series"):
+            tmp.write_bytes(blob)
+            os.replace(tmp, target)
+    finally:
+        try:
+            tmp.unlink()
+        except FileNotFoundError:
+            pass
+        except OSError:  # pragma: no cover
+            pass
+    return target
 
 
 def run_sweep(
@@ -289,6 +311,13 @@ def run_sweep(
     chunk = _positive_int("--chunk", chunk, 1)
     if threads is not None:
         threads = _positive_int("--threads", threads, 0)
+        if threads > MAX_THREADS:
+            raise _bad(
+                "--threads",
+                threads,
+                f"is more than {MAX_THREADS} threads",
+                f"0 (all cores) to {MAX_THREADS}; locally at most the {os.cpu_count() or 1} CPUs are used",
+            )
     retries = _positive_int("retries", retries, 0)
     if sum(x is not None for x in (dask_local, scheduler, client)) > 1:
         raise SweepError(
@@ -298,9 +327,53 @@ def run_sweep(
         )
     if dask_local is not None:
         dask_local = _positive_int("--dask-local", dask_local, 1)
-    if scheduler is not None and not re.match(r"^([a-z][a-z0-9+]*://)?[^\s/]+(:\d+)?/?$", str(scheduler)):
-        raise _bad("--scheduler", scheduler, "is not a scheduler address", "tcp://host:port")
+    if scheduler is not None:
+        check_scheduler(scheduler)  # SweepError for anything but tcp://host[:port]
+    if (
+        threads
+        and dask_local is None
+        and scheduler is None
+        and client is None
+        and threads > (os.cpu_count() or 1)
+    ):
+        cpus = os.cpu_count() or 1
+        err_s.write(f"deploydyn: warning: --threads {threads} is more than the {cpus} CPUs; using {cpus}\n")
+        err_s.flush()
+        threads = cpus
     out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise _bad("--out", str(out), "is not a directory", "a directory for the sweep ledger")
+    lock = SweepLock.acquire(out)  # refuses at once when another driver has the directory
+    try:
+        return _run_locked(
+            sw, out, lock, restart=restart, chunk=chunk, threads=threads, dask_local=dask_local,
+            scheduler=scheduler, client=client, retries=retries, stop=stop, on_chunk=on_chunk,
+            quiet=quiet, say=say, err_s=err_s, t_start=t_start,
+        )
+    finally:
+        lock.release(remove_dir=True)  # the directory only if this driver made it and it is empty
+
+
+def _run_locked(
+    sw: Sweep,
+    out: Path,
+    lock: SweepLock,
+    *,
+    restart: bool,
+    chunk: int,
+    threads: int | None,
+    dask_local: int | None,
+    scheduler: str | None,
+    client: Any,
+    retries: int,
+    stop: threading.Event | None,
+    on_chunk: Callable[[int, int], None] | None,
+    quiet: bool,
+    say: Callable[[str], Any],
+    err_s: TextIO,
+    t_start: float,
+) -> SweepReport:
+    """The sweep, once this driver holds the directory's lock."""
 
     samples = sw.sample()
     meta, done = _existing(out, sw, restart)
@@ -345,6 +418,8 @@ def run_sweep(
         executor.start_in_background()  # the cluster starts while the scenarios are validated
     try:
         specs = sw.specs(samples, todo, stop)  # every scenario validated before anything runs
+        if isinstance(executor, _Dask) and todo:
+            executor.wait_started(stop)  # an unreachable cluster leaves no ledger behind
     except BaseException:
         executor.close()
         raise
@@ -360,45 +435,68 @@ def run_sweep(
         executor.close()
         raise
     ts_dir = out / TIMESERIES_DIR
-    if sw.timeseries_every_s > 0:
-        ts_dir.mkdir(exist_ok=True)
+    try:
+        if sw.timeseries_every_s > 0:
+            with io_faults(ts_dir, "create the time-series folder"):
+                ts_dir.mkdir(exist_ok=True)
+    except BaseException:
+        ledger.close()
+        executor.close()
+        raise
     progress = Progress(sw.n_runs, len(done), None if quiet else err_s)
     state_box = {"added": 0}
     lost: list[tuple[list[int], str]] = []
 
+    committed: set[int] = set()
+
     def handle(rows: ChunkResult) -> None:
         recs = []
-        for rid, metrics, blob in rows:
-            if blob is not None:
-                target = ts_dir / f"run_{rid}.npz"
-                tmp = ts_dir / f".run_{rid}.npz.tmp-{os.getpid()}"
-                tmp.write_bytes(blob)
-                os.replace(tmp, target)
-            recs.append((rid, *samples[rid], *metrics))
-        added = ledger.add_chunk(recs)
+        written: list[Path] = []
+        try:
+            for rid, metrics, blob in rows:
+                if blob is not None:
+                    p = _write_npz(ts_dir, rid, blob)
+                    if rid not in committed:
+                        written.append(p)
+                recs.append((rid, *samples[rid], *metrics))
+            added = ledger.add_chunk(recs)
+            committed.update(rid for rid, _, _ in rows)
+        except BaseException:
+            for p in written:  # the chunk is not in the ledger: neither are its time series
+                try:
+                    p.unlink()
+                except OSError:
+                    pass
+            raise
         state_box["added"] += added
         progress.update(len(rows))
         if on_chunk is not None:
             on_chunk(added, len(done) + state_box["added"])
 
     chunks = [specs[i : i + chunk] for i in range(0, len(specs), chunk)]
+    finished = False
     try:
         if chunks:
             if isinstance(executor, _Dask):
-                executor.wait_started(stop)
                 progress.restart_clock()
             lost = executor.run(chunks, sw.timeseries_every_s, sw.timeseries_columns, handle, stop)
         progress.close()
+        finished = True
     except SweepInterrupted as e:
         progress.close()
-        raise SweepInterrupted(getattr(stop, "signum", None), lp, ledger.count(), sw.n_runs) from e
+        try:
+            in_ledger = ledger.count()
+        except LedgerIOError:
+            in_ledger = 0
+        raise SweepInterrupted(getattr(stop, "signum", None), lp, in_ledger, sw.n_runs) from e
     finally:
         try:
-            counts = ledger.status_counts()
-        except Exception:  # noqa: BLE001 - reporting only
-            counts = {}
-        ledger.close()
-        executor.close()
+            # what the file at the path holds, through a new connection (before the writer
+            # closes, so that its close still checkpoints and removes the WAL)
+            counts = status_counts_on_disk(out) if finished else {}
+        finally:
+            ledger.close()
+            executor.close()
     lost_ids = [rid for ids, _ in lost for rid in ids]
     rep = SweepReport(
         ledger=lp,
