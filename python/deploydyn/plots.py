@@ -96,15 +96,15 @@ def _deploy_window(ax: Any, result: Result) -> None:
     bodies = result.summary.get("bodies") or {}
     starts = [b.get("start_s") for b in bodies.values() if isinstance(b, dict)]
     ends = [b.get("end_s") for b in bodies.values() if isinstance(b, dict)]
-    starts = [float(x) for x in starts if isinstance(x, (int, float))]
-    ends = [float(x) for x in ends if isinstance(x, (int, float))]
-    if not starts or not ends:
+    ends_f: list[float] = [float(x) for x in ends if isinstance(x, (int, float))]
+    starts_f: list[float] = [float(x) for x in starts if isinstance(x, (int, float))]
+    if not starts_f or not ends_f:
         dep = _scenario_dict(result).get("deployment") or {}
         if dep.get("start_s") is None or dep.get("duration_s") is None:
             return
-        starts, ends = [float(dep["start_s"])], [float(dep["start_s"]) + float(dep["duration_s"])]
+        starts_f, ends_f = [float(dep["start_s"])], [float(dep["start_s"]) + float(dep["duration_s"])]
     t_end = float(result.t[-1])
-    lo, hi = max(0.0, min(starts)), min(t_end, max(ends))
+    lo, hi = max(0.0, min(starts_f)), min(t_end, max(ends_f))
     if hi > lo and (hi - lo) < 0.99 * t_end:  # shade the deployment only when it is a part of the run
         ax.axvspan(lo, hi, color="0.85", alpha=0.35, linewidth=0, zorder=0)
 
@@ -153,7 +153,7 @@ def fig_inertia(result: Result) -> Figure:
         ("Jxx_kgm2", "Jyy_kgm2", "Jzz_kgm2"), ("$J_{xx}$", "$J_{yy}$", "$J_{zz}$"), _COLORS, strict=True
     ):
         ax.plot(t, result[col], color=c, linewidth=1.4, label=label)
-    vals = np.concatenate([result[c] for c in ("Jxx_kgm2", "Jyy_kgm2", "Jzz_kgm2")]) if len(result) else []
+    vals: Any = np.concatenate([result[c] for c in ("Jxx_kgm2", "Jyy_kgm2", "Jzz_kgm2")]) if len(result) else []
     if len(vals) and np.all(np.asarray(vals) > 0):
         ax.set_yscale("log")
     ax.set_xlabel("time t [s]")

@@ -418,8 +418,8 @@ def _open_frame(result: Result, t: np.ndarray) -> int:
     if len(t) == 0:
         return 0
     bodies = result.summary.get("bodies") or {}
-    ends = [b.get("end_s") for b in bodies.values() if isinstance(b, Mapping)]
-    ends = [float(e) for e in ends if isinstance(e, (int, float)) and math.isfinite(float(e))]
+    raw = [b.get("end_s") for b in bodies.values() if isinstance(b, Mapping)]
+    ends = [float(e) for e in raw if isinstance(e, (int, float)) and math.isfinite(float(e))]
     if not ends:
         return 0
     later = np.nonzero(t >= max(ends) - 1e-9)[0]
@@ -830,10 +830,11 @@ def headline_numbers(result: Result, wall_s: float | None = None) -> list[tuple[
     def triple(v: Sequence[Any], spec: str) -> str:
         return " &nbsp; ".join(f"{n}&nbsp;{_num(x, spec)}" for n, x in zip(("x", "y", "z"), v, strict=False))
 
-    if len(result):
-        wmax = [float(np.max(np.abs(result[c]))) for c in ("wx_rad_s", "wy_rad_s", "wz_rad_s")]
-    else:
-        wmax = [None, None, None]
+    wmax: list[float | None] = (
+        [float(np.max(np.abs(result[c]))) for c in ("wx_rad_s", "wy_rad_s", "wz_rad_s")]
+        if len(result)
+        else [None, None, None]
+    )
     dkn = s.get("max_dKN_kgm2_s")
     rel = f" ({_num(dkn / kn0_norm, '.2g')} of |K<sub>N</sub>(0)|)" if dkn is not None and kn0_norm else ""
     sim = (_scenario_dict(result).get("simulation") or {})

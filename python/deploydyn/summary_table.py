@@ -53,15 +53,20 @@ def format_summary(summary: Mapping[str, Any], out_dir: str | os.PathLike[str] |
     and max |ω|, max dKN (absolute and relative to |KN(0)|), peak |K_r|, engine time, and the
     result files in ``out_dir`` (omitted when None). Missing fields print as ``-``."""
     s = summary
-    final = s.get("final") if isinstance(s.get("final"), Mapping) else {}
-    scen = s.get("scenario") if isinstance(s.get("scenario"), Mapping) else {}
-    sim = scen.get("simulation") if isinstance(scen.get("simulation"), Mapping) else {}
+    final: Mapping[str, Any] = s["final"] if isinstance(s.get("final"), Mapping) else {}
+    scen: Mapping[str, Any] = s["scenario"] if isinstance(s.get("scenario"), Mapping) else {}
+    sim: Mapping[str, Any] = scen["simulation"] if isinstance(scen.get("simulation"), Mapping) else {}
     method = str(s.get("method") or sim.get("method") or "?").upper()
     if sim.get("method") == "rk4" and _is_num(sim.get("step_s")):
         method += f" h={float(sim['step_s']):g} s"
     elif _is_num(sim.get("rtol")):
         method += f" rtol={float(sim['rtol']):g}"
-    kind = ("rigid body" if scen.get("antenna") is None else "ring antenna") if scen else "scenario unknown"
+    n_bodies = len(scen.get("bodies") or []) + (scen.get("antenna") is not None)
+    kind = (
+        ("rigid body" if n_bodies == 0 else "ring antenna" if scen.get("antenna") is not None and n_bodies == 1 else f"{n_bodies} carried bodies")
+        if scen
+        else "scenario unknown"
+    )
     t_end = final.get("t_s") if _is_num(final.get("t_s")) else sim.get("t_end_s")
     status = str(s.get("status", "?"))
     head = f"deploydyn {s.get('deploydyn_version', '')}".rstrip() + f": {kind}, {method}, t_end={_f(t_end, 'g')} s"
@@ -80,7 +85,7 @@ def format_summary(summary: Mapping[str, Any], out_dir: str | os.PathLike[str] |
     if _is_num(dkn) and isinstance(kn0, (list, tuple)) and all(_is_num(v) for v in kn0):
         norm = math.sqrt(sum(float(v) ** 2 for v in kn0))
         if norm > 0:
-            rel = f"   ({float(dkn) / norm:.2g} of |KN(0)| = {norm:.4g})"
+            rel = f"   ({float(dkn or 0.0) / norm:.2g} of |KN(0)| = {norm:.4g})"
     lines.append(f"{'max dKN [kg m^2/s]':<{_LABEL_W}}{_f(dkn, '.3e'):>{_COL_W}}{rel}")
     lines.append(f"{'peak |Kr| [kg m^2/s]':<{_LABEL_W}}{_f(s.get('max_Kr_kgm2_s'), '.4g'):>{_COL_W}}")
     steps = f"   ({_f(s.get('steps'), '.0f')} steps, {_f(s.get('rhs_evals'), '.0f')} rhs evaluations)"
