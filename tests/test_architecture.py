@@ -207,3 +207,22 @@ def test_core_errors_are_structured_for_bodies():
     with pytest.raises(dd.ConfigError) as info:
         dd.Scenario.from_toml_str(text)
     assert info.value.key == "bodies.panel_px.name" and "duplicates" in info.value.problem
+
+
+def test_core_stub_summary_matches_the_cores_summary():
+    """The summary is defined once (the core's Summary::to_json); the stub's TypedDict lists
+    exactly its keys (gravity-gradient and target keys appear when they are on)."""
+    import ast
+
+    stub = ast.parse((ROOT / "python" / "deploydyn" / "_core.pyi").read_text())
+    cls = next(n for n in stub.body if isinstance(n, ast.ClassDef) and n.name == "Summary")
+    declared = {n.target.id for n in cls.body if isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name)}
+    sc = dd.Scenario.paper().with_changes(
+        {
+            "simulation.method": "dop853",
+            "torque.gravity_gradient": True,
+            "output.target_krylov_deg": [0.0, 0.0, 0.0],
+        }
+    )
+    got = set(_core.simulate(sc.to_json())["summary"])
+    assert got == declared, (got - declared, declared - got)

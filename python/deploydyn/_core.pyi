@@ -42,7 +42,9 @@ class Summary(TypedDict, total=False):
     warnings: list[str]
     max_gg_torque_nm: float  # gravity gradient on
     jacobi_rel_drift: float | None
-    libration: dict[str, Any]
+    libration: dict[str, Any]  # max/min_zenith_angle_deg over the last orbit, state, window_start_s
+    final_attitude_error_deg: float  # with output.target_krylov_deg
+    attitude_error_t_s: float
 
 class SimOutput(TypedDict, total=False):
     columns: list[str]  # the run's column names: the 27 of 0.1, then r_C, body and torque columns
