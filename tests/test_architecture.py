@@ -46,7 +46,7 @@ _CHILD = textwrap.dedent(
 )
 def test_ctrl_c_interrupts_a_run_in_the_api(call):
     """SIGINT 1.5 s into a run of about a minute: KeyboardInterrupt, no panic, clean exit.
-    0.1 kept running (and could end in a PanicException). Measured: 0.05-0.06 s from the signal
+    0.1 kept running (and could end in a PanicException). Measured: 0.012-0.016 s from the signal
     to the exception on the development machine; asserted below 1 s for a loaded CI host."""
     kind = '{"simulation.t_end_s": 20000.0, "simulation.output_step_s": 10.0}'
     code = _CHILD.replace("{KIND}", kind).replace("{CALL}", call)
