@@ -14,9 +14,12 @@ PY          := $(VENV)/bin/python
 PIP         := $(PY) -m pip --disable-pip-version-check
 PYTHON3     ?= python3
 
-RUNTIME_REQS := "maturin>=1.7,<2" "numpy>=1.26" "matplotlib>=3.8" "tomli-w>=1.0" "plotly>=7.2" \
-                "dask[distributed]>=2024.8" "pandas>=2.0" "pyarrow>=14"
-TEST_REQS    := "pytest>=8" "hypothesis>=6.100" "scipy>=1.11" "ccsds-ndm-py>=0.0.9" "playwright>=1.66"
+# The package's [all] extra (pyproject.toml) plus the build tool; make demo/test install all of it.
+RUNTIME_REQS := "maturin>=1.7,<2" "numpy>=1.26" "tomli-w>=1.0" "matplotlib>=3.8" "plotly>=5.20" \
+                "dask[distributed]>=2024.8" "pandas>=2.0" "pyarrow>=14" "xarray>=2024.1" "h5netcdf>=1.3" \
+                "scipy>=1.11" "SALib>=1.4.8" "czml3>=2.0"
+TEST_REQS    := "pytest>=8" "hypothesis>=6.100" "ccsds-ndm-py>=0.0.9" "playwright>=1.66" "jsonschema>=4.20" \
+                "mypy>=1.10"
 
 STAMP_VENV  := $(VENV)/.stamp-venv
 STAMP_RT    := $(VENV)/.stamp-runtime
@@ -74,6 +77,7 @@ core-no-pyo3:
 	else echo "ok: deploydyn-core has no pyo3 in its dependency tree"; fi
 
 pytest: build test-deps
+	$(PY) -m mypy
 	$(PY) -m pytest -q
 
 # ---- benchmarks (manual, not CI-gating) ----------------------------------------------------

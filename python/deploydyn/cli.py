@@ -132,14 +132,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
     check_output_dir(args.out, args.force)  # refuse before spending time on the run
     res = _run_engine(sc, max_rows)
     _print_warnings(res)
+    figures, report = _optional_outputs(args)
     res.summary["wall_s"] = time.perf_counter() - t0  # validation + engine + Python, before writing
     target = write_results(
         res,
         args.out,
         force=args.force,
-        figures=not args.no_figures,
+        figures=figures,
         aem=not args.no_aem,
-        report=not args.no_report,
+        report=report,
         wall_s=res.summary["wall_s"],
     )
     if args.json:
@@ -157,6 +158,22 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if res.status == "inaccurate":
         sys.stderr.write(f"deploydyn: warning: {res.message}\n")
     return EXIT_OK
+
+
+def _optional_outputs(args: argparse.Namespace) -> tuple[bool, bool]:
+    """Figures and report when asked for and installed; say what is skipped and why."""
+    from ._extras import available
+
+    figures, report = not args.no_figures, not args.no_report
+    if figures and not available("matplotlib"):
+        figures = False
+        sys.stderr.write("deploydyn: note: figures skipped: they need the 'plot' extra: pip install 'deploydyn[plot]'\n")
+    if report and not available("plotly"):
+        report = False
+        sys.stderr.write(
+            "deploydyn: note: report.html skipped: it needs the 'report' extra: pip install 'deploydyn[report]'\n"
+        )
+    return figures, report
 
 
 def _print_warnings(res: Any) -> None:
@@ -191,8 +208,11 @@ def _cmd_config(args: argparse.Namespace, parser: argparse.ArgumentParser) -> in
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
+    from ._extras import need
     from .io import load_results
     from .plots import write_figures
+
+    need("matplotlib", "plot")
 
     res = load_results(args.directory)
     paths = write_figures(res, args.directory, fmt=args.format)
@@ -208,6 +228,9 @@ def _cmd_report(args: argparse.Namespace) -> int:
     from .io import load_results
     from .report import REPORT_NAME, write_report
 
+    from ._extras import need
+
+    need("plotly", "report")
     res = load_results(args.directory)
     written = [Path(args.directory) / REPORT_NAME]
     write_report(res, written[0])
@@ -237,6 +260,7 @@ def _install_handlers() -> dict[int, Any]:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``deploydyn`` command; returns the exit code."""
     from .config import ConfigError
+    from .errors import MissingExtraError
     from .io import OutputExistsError, ResultsError
 
     parser = _build_parser()
@@ -259,7 +283,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         except _UsageError as e:
             _err(str(e))
             return EXIT_USAGE
-        except (ConfigError, OutputExistsError, ResultsError) as e:
+        except (ConfigError, OutputExistsError, ResultsError, MissingExtraError) as e:
             _err(str(e))
             return EXIT_USAGE
         except BrokenPipeError:

@@ -14,7 +14,7 @@ from typing import Any
 
 from ._util import short_repr
 
-__all__ = ["ConfigError", "DeploydynWarning", "SimulationError", "SweepError", "SweepInterrupted", "SweepRuntimeError"]
+__all__ = ["ConfigError", "DeploydynWarning", "MissingExtraError", "SimulationError", "SweepError", "SweepInterrupted", "SweepRuntimeError"]
 
 _NO_VALUE = object()
 
@@ -75,6 +75,15 @@ class ConfigError(ValueError):
 
 def _rebuild_config_error(key: str, message: str) -> ConfigError:
     return ConfigError(key, message=message)
+
+
+class MissingExtraError(ImportError):
+    """A feature needs an optional dependency that is not installed."""
+
+    def __init__(self, feature: str, extra: str) -> None:
+        self.feature = feature
+        self.extra = extra
+        super().__init__(f"{feature} needs the '{extra}' extra: pip install 'deploydyn[{extra}]'")
 
 
 class DeploydynWarning(UserWarning):
