@@ -49,6 +49,8 @@ class Summary(TypedDict, total=False):
 class SimOutput(TypedDict, total=False):
     columns: list[str]  # the run's column names: the 27 of 0.1, then r_C, body and torque columns
     data: npt.NDArray[np.float64]  # (n_rows, len(columns)), time-major
+    massprops_columns: list[str]  # with massprops=True: t_s, mass_kg, rC, Θ^C, dΘ^C/dt, K_r^C, dK_r^C/dt
+    massprops: npt.NDArray[np.float64]
     summary: Summary
 
 #: The 27 base output column names of 0.1, in order (every run starts with them).
@@ -71,7 +73,7 @@ def validate(spec_json: str, max_rows: int = ...) -> list[str]:
     """Every rule of the scenario (raises ``deploydyn.ConfigError`` with key, value, problem and
     allowed as attributes); returns the warnings."""
 
-def simulate(spec_json: str, max_rows: int = ...) -> SimOutput:
+def simulate(spec_json: str, max_rows: int = ..., massprops: bool = False) -> SimOutput:
     """Run one resolved scenario (the GIL is released; Ctrl-C raises KeyboardInterrupt)."""
 
 def simulate_batch(

@@ -99,7 +99,8 @@ def _result(raw: Mapping[str, Any], scenario: Scenario | None) -> Result:
         data = np.zeros((0, len(columns)))
     data = np.asarray(data, dtype=np.float64)
     summary = _summary(raw.get("summary") or {}, scenario, data.shape[0], columns=columns)
-    return Result(columns, data, summary, scenario)
+    mp = (raw["massprops_columns"], raw["massprops"]) if "massprops" in raw else None
+    return Result(columns, data, summary, scenario, massprops=mp)
 
 
 def simulate(
@@ -107,18 +108,40 @@ def simulate(
     *,
     max_rows: int = DEFAULT_MAX_ROWS,
     warn: bool = True,
+    massprops: bool = False,
+    method: str | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
+    t_end_s: float | None = None,
+    step_s: float | None = None,
+    output_step_s: float | None = None,
+    max_step_s: float | None = None,
 ) -> Result:
     """Run one scenario (a Scenario, a dict or a TOML path) and return its :class:`Result`.
 
     Invalid input raises :class:`deploydyn.ConfigError` before anything runs. What the run
     finds allowed but probably unintended (a programme cut off by ``t_end_s``, one that never
     starts, an RK4 step too coarse) is a :class:`DeploydynWarning` (``warn=False`` keeps them
-    only in ``summary["warnings"]``); Ctrl-C stops the run with ``KeyboardInterrupt``. Numerical trouble
+    only in ``summary["warnings"]``); Ctrl-C stops the run with ``KeyboardInterrupt``.
+    Keyword overrides of ``[simulation]`` as in ``solve_ivp``: ``method``, ``rtol``, ``atol``,
+    ``t_end_s``, ``step_s``, ``output_step_s``, ``max_step_s`` (validated like any change).
+    ``massprops=True`` also keeps the system mass-property table (``Result.massprops``,
+    ``to_pandas(kind="massprops")``). Numerical trouble
     is not an exception: the result has ``status == "failed"``, the reason in ``message`` and
     the rows computed up to the failure.
     """
     sc = as_scenario(scenario)
-    raw = _core.simulate(sc.to_json(), int(max_rows))  # ConfigError / KeyboardInterrupt from the core
+    over = {
+        f"simulation.{k}": v
+        for k, v in (
+            ("method", method), ("rtol", rtol), ("atol", atol), ("t_end_s", t_end_s), ("step_s", step_s),
+            ("output_step_s", output_step_s), ("max_step_s", max_step_s),
+        )
+        if v is not None
+    }  # fmt: skip
+    if over:
+        sc = sc.with_changes(over)
+    raw = _core.simulate(sc.to_json(), int(max_rows), bool(massprops))  # ConfigError / KeyboardInterrupt
     res = _result(raw, sc)
     if warn:
         for w in res.summary.get("warnings") or []:

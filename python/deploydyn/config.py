@@ -622,13 +622,33 @@ class Scenario:
     def __hash__(self) -> int:
         return hash(self.to_json())
 
+    def _bodies_text(self) -> str:
+        names = (["antenna (ring)"] if self._d.get("antenna") is not None else []) + [
+            f"{b['name']} ({b['kind']})" for b in self._d.get("bodies") or []
+        ]
+        return ", ".join(names) if names else "rigid body"
+
     def __repr__(self) -> str:
         sim = self._d["simulation"]
-        kind = "rigid body" if self.rigid else "ring antenna"
-        return f"Scenario({kind}, method={sim['method']!r}, t_end_s={sim['t_end_s']!r})"
+        return f"Scenario({self._bodies_text()}, method={sim['method']!r}, t_end_s={sim['t_end_s']!r})"
+
+    def _repr_html_(self) -> str:
+        import html
+
+        sim, sc = self._d["simulation"], self._d["spacecraft"]
+        rows = [
+            ("spacecraft", f"{sc['name']}: {sc['mass_kg']} kg, J = {sc['inertia_kgm2']} kg m²"),
+            ("bodies", self._bodies_text()),
+            ("method", f"{sim['method']} (step {sim['step_s']} s, rtol {sim['rtol']})"),
+            ("t_end / output step [s]", f"{sim['t_end_s']} / {sim['output_step_s']}"),
+            ("torque", f"constant {self._d['torque']['constant_body_nm']} N m, gravity gradient {self._d['torque']['gravity_gradient']}"),
+        ]
+        body = "".join(f"<tr><th style='text-align:left'>{html.escape(k)}</th><td>{html.escape(str(v))}</td></tr>" for k, v in rows)
+        return f"<table><caption>deploydyn Scenario</caption>{body}</table>"
 
     def __getstate__(self) -> dict[str, Any]:
-        return {"d": self._d}
+        # a copy: pickling must not hand out the internal (immutable) dict
+        return {"d": copy.deepcopy(self._d)}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self._d = state["d"]

@@ -37,7 +37,14 @@ class Result:
         data: Any,
         summary: Mapping[str, Any],
         scenario: Scenario | None,
+        massprops: tuple[Iterable[str], Any] | None = None,
     ) -> None:
+        self._massprops: tuple[tuple[str, ...], np.ndarray] | None = None
+        if massprops is not None:
+            mcols = tuple(massprops[0])
+            marr = np.asarray(massprops[1], dtype=np.float64).reshape(-1, len(mcols))
+            marr.setflags(write=False)
+            self._massprops = (mcols, marr)
         self._columns = tuple(columns)
         arr = np.asarray(data, dtype=np.float64)
         if arr.ndim != 2 or arr.shape[1] != len(self._columns):
@@ -109,16 +116,108 @@ class Result:
         """Number of right-hand-side evaluations."""
         return int(self._summary.get("rhs_evals") or 0)
 
+    @property
+    def massprops(self) -> tuple[list[str], np.ndarray] | None:
+        """The system mass-property history ``(columns, data)`` (``MASSPROPS_COLUMNS``: mass,
+        r_C, Θ^C, dΘ^C/dt, K_r^C, dK_r^C/dt at the output times), when the run kept it
+        (``simulate(..., massprops=True)``), else None."""
+        if self._massprops is None:
+            return None
+        return list(self._massprops[0]), self._massprops[1]
+
     # -- output ----------------------------------------------------------------------------
     def to_csv(self, path: str | os.PathLike[str]) -> None:
         """Write ``timeseries.csv`` (header = columns, full double precision)."""
         write_csv(self, path)
+
+    def to_pandas(self, kind: str = "timeseries") -> Any:
+        """A pandas DataFrame indexed by time ``t_s`` with the unit-suffixed columns:
+        ``kind="timeseries"`` (every column of ``timeseries.csv``) or ``"massprops"`` (the system
+        mass-property table; run with ``massprops=True``). Needs the ``data`` extra."""
+        from ._extras import need
+
+        pd = need("pandas", "Result.to_pandas")
+        cols, data = self._table(kind)
+        df = pd.DataFrame(np.array(data[:, 1:]), columns=list(cols[1:]), index=pd.Index(np.array(data[:, 0]), name="t_s"))
+        df.attrs["status"] = self.status
+        return df
+
+    def to_xarray(self, kind: str = "timeseries") -> Any:
+        """An xarray Dataset with a ``time`` coordinate [s] and one variable per column, each
+        with its ``units`` attribute (from the column's suffix); the scenario and the summary
+        are JSON attributes. Needs the ``data`` extra."""
+        import json
+
+        from ._extras import need
+
+        xr = need("xarray", "Result.to_xarray")
+        cols, data = self._table(kind)
+        t = np.array(data[:, 0])
+        variables = {}
+        for j, c in enumerate(cols[1:], start=1):
+            name, unit = split_unit(c)
+            variables[c] = ("time", np.array(data[:, j]), {"units": unit, "long_name": name})
+        ds = xr.Dataset(variables, coords={"time": ("time", t, {"units": "s", "long_name": "time since epoch_utc"})})
+        ds.attrs["deploydyn_version"] = str(self._summary.get("deploydyn_version", ""))
+        ds.attrs["status"] = self.status
+        ds.attrs["summary_json"] = json.dumps({k: v for k, v in self._summary.items() if k != "scenario"})
+        ds.attrs["scenario_json"] = json.dumps(self._scenario.to_dict() if self._scenario is not None else None)
+        return ds
+
+    def _table(self, kind: str) -> tuple[tuple[str, ...], np.ndarray]:
+        if kind == "timeseries":
+            return self._columns, self._data
+        if kind == "massprops":
+            if self._massprops is None:
+                raise ValueError("kind: 'massprops' is not in this result; allowed: run with simulate(..., massprops=True)")
+            return self._massprops
+        raise ValueError(f"kind: {kind!r} is not a table; allowed: 'timeseries' | 'massprops'")
+
+    def _repr_html_(self) -> str:
+        import html
+
+        s = self._summary
+        turn = s.get("turn_deg") or []
+        rows = [
+            ("status", s.get("status")),
+            ("rows × columns", f"{len(self)} × {len(self._columns)}"),
+            ("t_end [s]", f"{float(self.t[-1]):g}" if len(self) else "—"),
+            ("turn roll, pitch, yaw [deg]", ", ".join(f"{float(x):.3f}" for x in turn) if turn else "—"),
+            ("max |ω| [rad/s]", _g(s.get("max_omega_rad_s"))),
+            ("max dKN [kg m²/s]", _g(s.get("max_dKN_kgm2_s"))),
+            ("bodies", ", ".join(sorted(s.get("bodies") or {})) or "none"),
+            ("engine [ms]", _g(1e3 * s["engine_wall_s"]) if isinstance(s.get("engine_wall_s"), (int, float)) else "—"),
+        ]
+        if s.get("warnings"):
+            rows.append(("warnings", "; ".join(map(str, s["warnings"]))))
+        body = "".join(f"<tr><th style='text-align:left'>{html.escape(k)}</th><td>{html.escape(str(v))}</td></tr>" for k, v in rows)
+        return f"<table><caption>deploydyn Result</caption>{body}</table>"
 
     def __repr__(self) -> str:
         return (
             f"Result(status={self.status!r}, rows={len(self)}, "
             f"t_end={float(self.t[-1]) if len(self) else float('nan'):g} s, nfev={self.nfev})"
         )
+
+
+_UNITS = (
+    ("_kgm2_s2", "kg m2 s-2"), ("_kgm2_s", "kg m2 s-1"), ("_kgm2", "kg m2"), ("_kgm", "kg m"),
+    ("_rad_s", "rad s-1"), ("_rad", "rad"), ("_deg", "degree"), ("_nm", "N m"), ("_kg", "kg"),
+    ("_m", "m"), ("_s", "s"), ("_j", "J"),
+)  # fmt: skip
+
+
+def split_unit(column: str) -> tuple[str, str]:
+    """``("wx", "rad s-1")`` for ``"wx_rad_s"`` (UDUNITS spelling); ``(column, "1")`` when the
+    name carries no unit (quaternions, progress)."""
+    for suffix, unit in _UNITS:
+        if column.endswith(suffix) and len(column) > len(suffix):
+            return column[: -len(suffix)], unit
+    return column, "1"
+
+
+def _g(v: Any) -> str:
+    return f"{float(v):.4g}" if isinstance(v, (int, float)) and not isinstance(v, bool) else "—"
 
 
 def write_csv(result: Result, path: str | os.PathLike[str]) -> None:

@@ -55,6 +55,35 @@ pub const N_COLUMNS: usize = COLUMNS.len();
 /// Columns appended after the 27 base columns on every run: the position of the system centre
 /// of mass C relative to C1 in B [m].
 pub const CM_COLUMNS: [&str; 3] = ["rCx_m", "rCy_m", "rCz_m"];
+/// Columns of the system mass-property table ([`RunOptions::massprops`]): mass, the centre of
+/// mass C relative to C1, Θ^C, dΘ^C/dt and K_r^C, dK_r^C/dt (B axes, derivatives taken in B),
+/// at the output times — a prescribed-inertia input for other simulators.
+pub const MASSPROPS_COLUMNS: [&str; 23] = [
+    "t_s",
+    "mass_kg",
+    "rCx_m",
+    "rCy_m",
+    "rCz_m",
+    "Jxx_kgm2",
+    "Jyy_kgm2",
+    "Jzz_kgm2",
+    "Jxy_kgm2",
+    "Jxz_kgm2",
+    "Jyz_kgm2",
+    "Jxx_dot_kgm2_s",
+    "Jyy_dot_kgm2_s",
+    "Jzz_dot_kgm2_s",
+    "Jxy_dot_kgm2_s",
+    "Jxz_dot_kgm2_s",
+    "Jyz_dot_kgm2_s",
+    "Krx_kgm2_s",
+    "Kry_kgm2_s",
+    "Krz_kgm2_s",
+    "Krx_dot_kgm2_s2",
+    "Kry_dot_kgm2_s2",
+    "Krz_dot_kgm2_s2",
+];
+
 /// Columns appended when the gravity-gradient torque is on.
 pub const GG_COLUMNS: [&str; 5] = ["Tgx_nm", "Tgy_nm", "Tgz_nm", "jacobi_j", "zenith_angle_deg"];
 
@@ -275,6 +304,8 @@ pub struct RunOutput {
     pub columns: Vec<String>,
     /// `n_rows × columns.len()` values, row-major (empty when rows were not kept).
     pub data: Vec<f64>,
+    /// `n_rows × MASSPROPS_COLUMNS.len()` values, row-major, when asked for.
+    pub massprops: Vec<f64>,
 }
 
 /// How to run.
@@ -286,11 +317,13 @@ pub struct RunOptions {
     pub max_rows: u64,
     /// Set to stop the run from another thread (the run then returns `CoreError::Cancelled`).
     pub cancel: Option<Arc<AtomicBool>>,
+    /// Also keep the system mass-property table ([`MASSPROPS_COLUMNS`]).
+    pub massprops: bool,
 }
 
 impl Default for RunOptions {
     fn default() -> Self {
-        RunOptions { keep_rows: true, max_rows: crate::scenario::DEFAULT_MAX_ROWS, cancel: None }
+        RunOptions { keep_rows: true, max_rows: crate::scenario::DEFAULT_MAX_ROWS, cancel: None, massprops: false }
     }
 }
 
@@ -341,6 +374,7 @@ struct Observer {
     error_at_s: f64,
     error_q: Option<(f64, [f64; 4])>,
     cancel: Option<Arc<AtomicBool>>,
+    massprops: Option<Vec<f64>>,
 }
 
 impl Observer {
@@ -449,6 +483,34 @@ impl Observer {
             }
             debug_assert_eq!(self.row.len(), self.n_columns);
             self.data.extend_from_slice(&self.row);
+        }
+        if let Some(mp) = &mut self.massprops {
+            let (th, td, rc, kd) = (props.theta_kgm2, props.theta_dot_kgm2_s, props.r_c_m, props.kr_dot_kgm2_s2);
+            mp.extend_from_slice(&[
+                t,
+                props.mass_kg,
+                rc.x,
+                rc.y,
+                rc.z,
+                th[(0, 0)],
+                th[(1, 1)],
+                th[(2, 2)],
+                th[(0, 1)],
+                th[(0, 2)],
+                th[(1, 2)],
+                td[(0, 0)],
+                td[(1, 1)],
+                td[(2, 2)],
+                td[(0, 1)],
+                td[(0, 2)],
+                td[(1, 2)],
+                kr.x,
+                kr.y,
+                kr.z,
+                kd.x,
+                kd.y,
+                kd.z,
+            ]);
         }
         Ok(())
     }
@@ -562,6 +624,7 @@ pub fn run_with(
         error_at_s: if spec.output.target_at == "deployment_end" { static_after.max(0.0) } else { s.t_end_s },
         error_q: None,
         cancel: opts.cancel.clone(),
+        massprops: if opts.massprops { Some(Vec::with_capacity(times.len() * MASSPROPS_COLUMNS.len())) } else { None },
     };
     let t_end = s.t_end_s;
     let breakpoints: Vec<f64> = sys.bodies.breakpoints_s().into_iter().filter(|&b| b > 0.0 && b < t_end).collect();
@@ -734,6 +797,7 @@ pub fn run_with(
         },
         columns,
         data: obs.data,
+        massprops: obs.massprops.unwrap_or_default(),
     })
 }
 

@@ -115,6 +115,12 @@ fn output_dict<'py>(py: Python<'py>, out: RunOutput, with_data: bool) -> PyResul
     d.set_item("summary", json_to_py(py, &out.summary.to_json())?)?;
     let n_cols = out.columns.len();
     d.set_item("columns", out.columns)?;
+    if !out.massprops.is_empty() {
+        let m = deploydyn_core::sim::MASSPROPS_COLUMNS.len();
+        let n = out.massprops.len() / m;
+        d.set_item("massprops_columns", deploydyn_core::sim::MASSPROPS_COLUMNS.to_vec())?;
+        d.set_item("massprops", PyArray1::from_vec(py, out.massprops).reshape([n, m])?)?;
+    }
     if with_data {
         let n = out.data.len().checked_div(n_cols).unwrap_or(0);
         let arr = PyArray1::from_vec(py, out.data).reshape([n, n_cols])?;
@@ -150,10 +156,10 @@ fn validate(py: Python<'_>, spec_json: &str, max_rows: u64) -> PyResult<Vec<Stri
 
 /// Run one scenario (GIL released, Ctrl-C cancels). Returns {"summary", "columns", "data"}.
 #[pyfunction]
-#[pyo3(signature = (spec_json, max_rows=deploydyn_core::scenario::DEFAULT_MAX_ROWS))]
-fn simulate<'py>(py: Python<'py>, spec_json: &str, max_rows: u64) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (spec_json, max_rows=deploydyn_core::scenario::DEFAULT_MAX_ROWS, massprops=false))]
+fn simulate<'py>(py: Python<'py>, spec_json: &str, max_rows: u64, massprops: bool) -> PyResult<Bound<'py, PyDict>> {
     let cancel = Arc::new(AtomicBool::new(false));
-    let opts = RunOptions { keep_rows: true, max_rows, cancel: Some(cancel.clone()) };
+    let opts = RunOptions { keep_rows: true, max_rows, cancel: Some(cancel.clone()), massprops };
     let spec = spec_json.to_string();
     let out = interruptible(py, cancel, move || parse(&spec).and_then(|s| run_opts(&s, &opts)))?
         .map_err(|e| core_err(py, e))?;
@@ -175,7 +181,7 @@ fn simulate_batch<'py>(
     let cpus = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
     let threads = threads.min(cpus);
     let cancel = Arc::new(AtomicBool::new(false));
-    let opts = RunOptions { keep_rows: full, max_rows, cancel: Some(cancel.clone()) };
+    let opts = RunOptions { keep_rows: full, max_rows, cancel: Some(cancel.clone()), massprops: false };
     let results = interruptible(py, cancel, move || {
         let specs: Vec<_> = spec_jsons.iter().map(|j| parse(j)).collect();
         run_batch_opts(&specs, threads, &opts)
