@@ -199,7 +199,7 @@ impl<P: MassPropsProvider> AttitudeDynamics<P> {
     fn attitude_rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<Vector3<f64>, CoreError> {
         if let Some(flag) = &self.cancel {
             self.calls = self.calls.wrapping_add(1);
-            if self.calls % CANCEL_CHECK_EVERY == 0 && flag.load(Ordering::Relaxed) {
+            if self.calls.is_multiple_of(CANCEL_CHECK_EVERY) && flag.load(Ordering::Relaxed) {
                 return Err(CoreError::Cancelled);
             }
         }
