@@ -4,11 +4,15 @@
     .venv/bin/python benchmarks/run.py            # full run (make bench), a few minutes
     .venv/bin/python benchmarks/run.py --smoke    # tiny sizes, < 60 s (used by the test suite)
     .venv/bin/python benchmarks/run.py --out DIR  # write RESULTS.md, work_precision.png, results.json there
+    .venv/bin/python benchmarks/run.py --only-new # P2, the cases of issues 9-11 and criterion only; the
+                                                  # other cases are carried over from results.json
 
 Cases: P1 rigid hub against Basilisk (bsk 2.12.1 in benchmarks/.peers-venv, created here), the
 plain NumPy/SciPy baseline (benchmarks/baseline_scipy.py), P2/P3 paper scenario RK4 and DOP853,
 the work-precision table and plot, P4 simulate_batch with 1 and 2 threads, P5 end-to-end
-overhead, P6 import time, P7 peak memory, the criterion micro-benchmarks and a perf profile.
+overhead, P6 import time, P7 peak memory, the criterion micro-benchmarks and a perf profile; the
+cases of issues 9-11 (I9 against the 0.1 build, I10 hinged panels, I11 gravity gradient and the
+capture sweep) are in benchmarks/issue_cases.py.
 Every timing is the median of at least 5 runs (3 in smoke mode).
 
 RESULTS.md: the text above the "generated" marker is kept from the existing file (a hand-written
@@ -61,6 +65,8 @@ import numpy as np  # noqa: E402
 
 import deploydyn as dd  # noqa: E402
 from deploydyn import _core  # noqa: E402
+
+import issue_cases  # noqa: E402
 
 MU_EARTH = 3.986004418e14
 R_EARTH = 6378137.0
@@ -925,6 +931,8 @@ def targets(res: dict[str, Any], smoke: bool) -> list[dict[str, Any]]:
                       measured=(f"{p7['short']['peak_mb']:.1f} MB; 10× longer {p7['long']['peak_mb']:.1f} MB "
                                 f"({(p7['ratio'] - 1) * 100:+.1f} %)"),
                       met=ok7, miss="peak RSS of the whole Python process (interpreter + NumPy + deploydyn)"))
+    if "issues" in res:
+        t.extend(issue_cases.rows({**res["issues"], "smoke": smoke, "criterion": res.get("criterion")}))
     if smoke:
         for row in t:
             row["met"] = "smoke"
@@ -982,6 +990,28 @@ def write_results(res: dict[str, Any], out_dir: Path, intro: str) -> str:
         L.append(f"- Note: {n}")
     if res["notes"]:
         L.append("")
+
+    # issues 9-11
+    iss = res.get("issues")
+    if iss:
+        L.append("## Issues 9–11 — regression against 0.1, hinged panels, gravity gradient")
+        L.append("")
+        L.append("Ratios are measured in pairs within this invocation: the two scenarios run back to back, the order "
+                 "alternating from pair to pair (I9: the 0.1 build and the current build each in its own worker "
+                 "process, same interpreter and environment); the target is judged on the ratio of the two medians, "
+                 "and the spread of the per-pair ratios (interquartile range and range) is the noise of the "
+                 "comparison. `benchmarks/issue_cases.py` runs each case alone (commands below); "
+                 "`benchmarks/run.py` runs them all, with one P2 run before each group.")
+        L.append("")
+        L.append("| # | target | measured | met | command |")
+        L.append("|---|---|---|---|---|")
+        for row in issue_cases.rows({**iss, "smoke": sz_smoke, "criterion": res.get("criterion")}):
+            L.append(f"| {row['id']} | {row['target']} | {row['measured']} | {met_text(row['met'])} | `{row['cmd']}` |")
+        L.append("")
+        if iss.get("carried"):
+            L.append(f"- Note: {iss['carried']}")
+            L.append("")
+        L.extend(issue_cases.variants_md(iss))
 
     # P1
     p1 = res["p1"]
@@ -1134,7 +1164,7 @@ def write_results(res: dict[str, Any], out_dir: Path, intro: str) -> str:
 
     # criterion
     cr = res.get("criterion")
-    L.append("## Criterion micro-benchmarks (Rust, paper scenario)")
+    L.append("## Criterion micro-benchmarks (Rust: paper scenario; one hinged panel; tape boom and paper with gravity gradient)")
     L.append("")
     if not cr or "skipped" in cr:
         L.append(f"Skipped ({(cr or {}).get('skipped', 'not run')}).")
@@ -1200,8 +1230,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=HERE, help="output directory (default: benchmarks/)")
     ap.add_argument("--wait-idle", type=float, default=None,
                     help="wait up to this many seconds for the load average to drop below 1 (default 60, smoke 0)")
+    ap.add_argument("--only-new", action="store_true",
+                    help="run P2, the cases of issues 9-11 and criterion only; carry the other cases over from "
+                         "the existing results.json in the output directory")
+    ap.add_argument("--ref01", type=Path, default=issue_cases.DEFAULT_REF01,
+                    help="directory holding the deploydyn 0.1 package for case I9 (default /tmp/ref01)")
     args = ap.parse_args(argv)
     sz = Sizes(args.smoke)
+    if args.only_new:
+        return main_only_new(args, sz)
     out_dir: Path = args.out.resolve()
     out_dir.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
@@ -1250,6 +1287,7 @@ def main(argv: list[str] | None = None) -> int:
     res["machine"]["bsk"] = res["p1"].get("basilisk", {}).get("version") or (
         "skipped: " + res["p1"].get("basilisk", {}).get("skipped", "?"))
     res["sweep"] = step("sweep (issue 6)", lambda: bench_sweep(sz))
+    res["issues"] = issue_cases.run_all(sz.smoke, ref01=args.ref01, between=ticker.tick, profile=sz.profile)
     res["criterion"] = step("criterion", bench_criterion) if sz.criterion else {"skipped": "smoke mode"}
     res["profile"] = step("perf profile", lambda: bench_profile(sz.runs)) if sz.profile else {"skipped": "smoke mode"}
     while ticker.n() < (sz.runs if sz.smoke else 9):
@@ -1284,6 +1322,66 @@ def main(argv: list[str] | None = None) -> int:
     print("## Targets" + table, flush=True)
     log(f"wrote {out_dir / 'RESULTS.md'}, {out_dir / 'work_precision.png'}, {out_dir / 'results.json'} "
         f"in {res['elapsed_s']:.0f} s")
+    return 0
+
+
+def main_only_new(args: argparse.Namespace, sz: Sizes) -> int:
+    """P2 (sampled between the groups), the issue cases and criterion; the rest of results.json kept."""
+    out_dir: Path = args.out.resolve()
+    prev_path = out_dir / "results.json"
+    try:
+        res = json.loads(prev_path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        print(f"--only-new needs a results.json of a full run in {out_dir}; run without --only-new first", flush=True)
+        return 2
+    for k in ("walls_s", "core_walls_s"):  # JSON turned the thread counts into strings
+        if isinstance(res.get("p4", {}).get(k), dict):
+            res["p4"][k] = {int(n): v for n, v in res["p4"][k].items()}
+    t_start = time.perf_counter()
+    load_start = wait_idle(args.wait_idle if args.wait_idle is not None else (0.0 if sz.smoke else 60.0))
+    prev_date = res.get("date", "?")
+    notes = [n for n in res.get("notes", []) if not n.startswith("the machine was busy")]
+    res.update(smoke=sz.smoke, runs=sz.runs, date=time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+               command="benchmarks/run.py --only-new" + (" --smoke" if sz.smoke else ""), load_start=load_start,
+               notes=notes, machine=machine_info())
+    res["machine"]["bsk"] = (res.get("p1", {}).get("basilisk", {}).get("version")
+                             or "skipped: " + res.get("p1", {}).get("basilisk", {}).get("skipped", "?"))
+    log(f"--only-new: P2, issues 9-11, criterion; other cases from {prev_path} ({prev_date})")
+    loads = [load_start]
+    for _ in range(2):
+        dd.simulate(paper(sz))
+    ticker = Ticker({"p2": paper(sz)})
+
+    def between() -> None:
+        ticker.tick()
+        loads.append(os.getloadavg()[0])
+
+    res["issues"] = issue_cases.run_all(sz.smoke, ref01=args.ref01, between=between, profile=sz.profile)
+    res["issues"]["carried"] = (f"this was a partial invocation (`benchmarks/run.py --only-new`): P2, the issue "
+                                f"cases and the criterion benchmarks were measured now; P1, P3–P7, the baseline, the "
+                                f"work-precision table, the issue-6 sweep and the paper profile are carried over "
+                                f"from the full invocation of {prev_date}.")
+    if sz.criterion:
+        between()
+        log("criterion ...")
+        res["criterion"] = bench_criterion()
+    while ticker.n() < (sz.runs if sz.smoke else 9):
+        between()
+    res["p2"] = ticker.result("p2")
+    res["load_end"] = os.getloadavg()[0]
+    res["load_max"] = max(loads + [res["load_end"]])
+    res["elapsed_s"] = time.perf_counter() - t_start
+    if res["load_start"] >= 1.0 or res["load_max"] >= 1.8:
+        notes.append(f"the machine was busy with other work (1-minute load average {res['load_start']:.2f} at start, "
+                     f"up to {res['load_max']:.2f} during the invocation, {res['load_end']:.2f} at end, on "
+                     f"{res['machine']['cores']} cores; this benchmark itself keeps about one core busy): timings may "
+                     "be high.")
+    intro = read_intro(out_dir / "RESULTS.md")
+    text = write_results(res, out_dir, intro)
+    prev_path.write_text(json.dumps(res, indent=1, default=str), encoding="utf-8")
+    table = text.split("## Targets", 1)[1].split("\n## ", 1)[0]
+    print("## Targets" + table, flush=True)
+    log(f"wrote {out_dir / 'RESULTS.md'}, {prev_path} in {res['elapsed_s']:.0f} s")
     return 0
 
 
