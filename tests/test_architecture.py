@@ -226,3 +226,31 @@ def test_core_stub_summary_matches_the_cores_summary():
     )
     got = set(_core.simulate(sc.to_json())["summary"])
     assert got == declared, (got - declared, declared - got)
+
+
+def test_run_shows_progress_on_a_terminal_only(tmp_path):
+    """A run longer than a second shows its progress on a terminal's stderr, never under
+    --quiet or when stderr is not a terminal."""
+    import pty
+
+    args = [sys.executable, "-m", "deploydyn", "run", "--out", str(tmp_path / "a"), "--no-figures", "--no-report",
+            "--no-aem", "--set", "simulation.step_s=4e-5", "--set", "simulation.output_step_s=1.0"]  # fmt: skip
+    master, slave = pty.openpty()
+    p = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=slave, stdin=subprocess.DEVNULL)
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            b = os.read(master, 4096)
+        except OSError:
+            break
+        if not b:
+            break
+        chunks.append(b)
+    p.wait()
+    os.close(master)
+    text = b"".join(chunks).decode(errors="replace")
+    assert p.returncode == 0, text
+    assert "deploydyn: [" in text and "% " in text and "of 300 s" in text
+    q = subprocess.run([*args[:5], str(tmp_path / "b"), *args[6:]], capture_output=True, text=True)
+    assert q.returncode == 0 and "deploydyn: [" not in q.stderr

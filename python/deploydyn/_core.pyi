@@ -6,7 +6,7 @@ All quantities are SI; angles are radians unless a name says ``_deg``. Every fun
 ``"failed"`` and ``data`` holds the rows computed up to the failure.
 """
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, Literal, TypedDict
 
 import numpy as np
@@ -73,7 +73,9 @@ def validate(spec_json: str, max_rows: int = ...) -> list[str]:
     """Every rule of the scenario (raises ``deploydyn.ConfigError`` with key, value, problem and
     allowed as attributes); returns the warnings."""
 
-def simulate(spec_json: str, max_rows: int = ..., massprops: bool = False) -> SimOutput:
+def simulate(
+    spec_json: str, max_rows: int = ..., massprops: bool = False, progress: Callable[[float], Any] | None = None
+) -> SimOutput:
     """Run one resolved scenario (the GIL is released; Ctrl-C raises KeyboardInterrupt)."""
 
 def simulate_batch(

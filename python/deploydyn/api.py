@@ -14,7 +14,7 @@ import json
 import math
 import os
 import warnings
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 import numpy as np
@@ -109,6 +109,7 @@ def simulate(
     max_rows: int = DEFAULT_MAX_ROWS,
     warn: bool = True,
     massprops: bool = False,
+    progress: Callable[[float], Any] | None = None,
     method: str | None = None,
     rtol: float | None = None,
     atol: float | None = None,
@@ -125,6 +126,7 @@ def simulate(
     only in ``summary["warnings"]``); Ctrl-C stops the run with ``KeyboardInterrupt``.
     Keyword overrides of ``[simulation]`` as in ``solve_ivp``: ``method``, ``rtol``, ``atol``,
     ``t_end_s``, ``step_s``, ``output_step_s``, ``max_step_s`` (validated like any change).
+    ``progress(t_s)`` is called every 50 ms with the simulated time reached.
     ``massprops=True`` also keeps the system mass-property table (``Result.massprops``,
     ``to_pandas(kind="massprops")``). Numerical trouble
     is not an exception: the result has ``status == "failed"``, the reason in ``message`` and
@@ -141,7 +143,7 @@ def simulate(
     }  # fmt: skip
     if over:
         sc = sc.with_changes(over)
-    raw = _core.simulate(sc.to_json(), int(max_rows), bool(massprops))  # ConfigError / KeyboardInterrupt
+    raw = _core.simulate(sc.to_json(), int(max_rows), bool(massprops), progress)  # ConfigError / KeyboardInterrupt
     res = _result(raw, sc)
     if warn:
         for w in res.summary.get("warnings") or []:

@@ -110,13 +110,32 @@ def _load_scenario(path: str | None, sets: Sequence[str]) -> Any:
 # --------------------------------------------------------------------------------------------
 # run
 # --------------------------------------------------------------------------------------------
-def _run_engine(sc: Any, max_rows: int) -> Any:
+def _run_engine(sc: Any, max_rows: int, show_progress: bool = False) -> Any:
     """Run the simulation on the main thread: the core releases the GIL and wakes every 50 ms
     to run Python's signal handlers, so SIGINT/SIGTERM raise here at once, the engine is
-    cancelled and joined, and nothing is left running."""
+    cancelled and joined, and nothing is left running. With ``show_progress`` (a terminal,
+    not --quiet) a run longer than a second shows the simulated time reached on stderr."""
     from .api import simulate
 
-    return simulate(sc, max_rows=max_rows, warn=False)  # the CLI prints the warnings itself
+    t_end = float(sc.to_dict()["simulation"]["t_end_s"])
+    t0 = time.monotonic()
+    shown = [False]
+
+    def progress(t_s: float) -> None:
+        if time.monotonic() - t0 < 1.0:
+            return
+        shown[0] = True
+        frac = min(max(t_s / t_end, 0.0), 1.0)
+        bar = "#" * int(30 * frac)
+        sys.stderr.write(f"\rdeploydyn: [{bar:<30}] {100 * frac:5.1f}%  t = {t_s:.6g} of {t_end:g} s")
+        sys.stderr.flush()
+
+    try:
+        return simulate(sc, max_rows=max_rows, warn=False, progress=progress if show_progress else None)
+    finally:
+        if shown[0]:
+            sys.stderr.write("\r\033[K")
+            sys.stderr.flush()
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -130,7 +149,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     sc = _load_scenario(args.scenario, args.sets)
     sc.check_limits(max_rows)
     check_output_dir(args.out, args.force)  # refuse before spending time on the run
-    res = _run_engine(sc, max_rows)
+    res = _run_engine(sc, max_rows, show_progress=not args.quiet and not args.json and sys.stderr.isatty())
     _print_warnings(res)
     figures, report = _optional_outputs(args)
     res.summary["wall_s"] = time.perf_counter() - t0  # validation + engine + Python, before writing

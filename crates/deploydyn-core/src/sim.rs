@@ -14,7 +14,7 @@ use crate::schema::fmt_val;
 use crate::torque::{gravity_gradient_b, jacobi_integral, zenith_angle_deg};
 use nalgebra::{Matrix3, Vector3};
 use serde_json::{json, Value};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -319,11 +319,19 @@ pub struct RunOptions {
     pub cancel: Option<Arc<AtomicBool>>,
     /// Also keep the system mass-property table ([`MASSPROPS_COLUMNS`]).
     pub massprops: bool,
+    /// Updated with the time of each output row (`f64::to_bits`), for progress displays.
+    pub progress: Option<Arc<AtomicU64>>,
 }
 
 impl Default for RunOptions {
     fn default() -> Self {
-        RunOptions { keep_rows: true, max_rows: crate::scenario::DEFAULT_MAX_ROWS, cancel: None, massprops: false }
+        RunOptions {
+            keep_rows: true,
+            max_rows: crate::scenario::DEFAULT_MAX_ROWS,
+            cancel: None,
+            massprops: false,
+            progress: None,
+        }
     }
 }
 
@@ -375,6 +383,7 @@ struct Observer {
     error_q: Option<(f64, [f64; 4])>,
     cancel: Option<Arc<AtomicBool>>,
     massprops: Option<Vec<f64>>,
+    progress: Option<Arc<AtomicU64>>,
 }
 
 impl Observer {
@@ -383,6 +392,9 @@ impl Observer {
             if c.load(Ordering::Relaxed) {
                 return Err(CoreError::Cancelled);
             }
+        }
+        if let Some(p) = &self.progress {
+            p.store(t.to_bits(), Ordering::Relaxed);
         }
         let props = self.model.system_props(t)?;
         let q = [y[0], y[1], y[2], y[3]];
@@ -625,6 +637,7 @@ pub fn run_with(
         error_q: None,
         cancel: opts.cancel.clone(),
         massprops: if opts.massprops { Some(Vec::with_capacity(times.len() * MASSPROPS_COLUMNS.len())) } else { None },
+        progress: opts.progress.clone(),
     };
     let t_end = s.t_end_s;
     let breakpoints: Vec<f64> = sys.bodies.breakpoints_s().into_iter().filter(|&b| b > 0.0 && b < t_end).collect();

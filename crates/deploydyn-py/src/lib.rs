@@ -15,7 +15,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -64,7 +64,12 @@ fn guarded<T>(f: impl FnOnce() -> T) -> PyResult<T> {
 /// let Python handle signals (`PyErr_CheckSignals`). On an exception from a signal handler (Ctrl-C
 /// gives `KeyboardInterrupt`) the cancel flag stops the engine, the worker is joined, and the
 /// exception propagates: no partial result, no panic crossing into Python.
-fn interruptible<T: Send>(py: Python<'_>, cancel: Arc<AtomicBool>, job: impl FnOnce() -> T + Send) -> PyResult<T> {
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    cancel: Arc<AtomicBool>,
+    mut tick: impl FnMut(Python<'_>) -> PyResult<()>,
+    job: impl FnOnce() -> T + Send,
+) -> PyResult<T> {
     let done = AtomicBool::new(false);
     std::thread::scope(|scope| {
         let done = &done;
@@ -87,7 +92,7 @@ fn interruptible<T: Send>(py: Python<'_>, cancel: Arc<AtomicBool>, job: impl FnO
             if finished {
                 break;
             }
-            if let Err(e) = py.check_signals() {
+            if let Err(e) = py.check_signals().and_then(|_| tick(py)) {
                 cancel.store(true, Ordering::Relaxed);
                 let _ = py.detach(|| handle.join());
                 return Err(e);
@@ -156,12 +161,32 @@ fn validate(py: Python<'_>, spec_json: &str, max_rows: u64) -> PyResult<Vec<Stri
 
 /// Run one scenario (GIL released, Ctrl-C cancels). Returns {"summary", "columns", "data"}.
 #[pyfunction]
-#[pyo3(signature = (spec_json, max_rows=deploydyn_core::scenario::DEFAULT_MAX_ROWS, massprops=false))]
-fn simulate<'py>(py: Python<'py>, spec_json: &str, max_rows: u64, massprops: bool) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (spec_json, max_rows=deploydyn_core::scenario::DEFAULT_MAX_ROWS, massprops=false, progress=None))]
+fn simulate<'py>(
+    py: Python<'py>,
+    spec_json: &str,
+    max_rows: u64,
+    massprops: bool,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
     let cancel = Arc::new(AtomicBool::new(false));
-    let opts = RunOptions { keep_rows: true, max_rows, cancel: Some(cancel.clone()), massprops };
+    let t_now = Arc::new(AtomicU64::new(0f64.to_bits()));
+    let opts = RunOptions {
+        keep_rows: true,
+        max_rows,
+        cancel: Some(cancel.clone()),
+        massprops,
+        progress: Some(t_now.clone()),
+    };
     let spec = spec_json.to_string();
-    let out = interruptible(py, cancel, move || parse(&spec).and_then(|s| run_opts(&s, &opts)))?
+    // `progress(t_s)` is called on the calling thread every 50 ms while the run goes on.
+    let tick = |py: Python<'_>| -> PyResult<()> {
+        if let Some(cb) = &progress {
+            cb.call1(py, (f64::from_bits(t_now.load(Ordering::Relaxed)),))?;
+        }
+        Ok(())
+    };
+    let out = interruptible(py, cancel, tick, move || parse(&spec).and_then(|s| run_opts(&s, &opts)))?
         .map_err(|e| core_err(py, e))?;
     output_dict(py, out, true)
 }
@@ -181,11 +206,16 @@ fn simulate_batch<'py>(
     let cpus = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
     let threads = threads.min(cpus);
     let cancel = Arc::new(AtomicBool::new(false));
-    let opts = RunOptions { keep_rows: full, max_rows, cancel: Some(cancel.clone()), massprops: false };
-    let results = interruptible(py, cancel, move || {
-        let specs: Vec<_> = spec_jsons.iter().map(|j| parse(j)).collect();
-        run_batch_opts(&specs, threads, &opts)
-    })?;
+    let opts = RunOptions { keep_rows: full, max_rows, cancel: Some(cancel.clone()), massprops: false, progress: None };
+    let results = interruptible(
+        py,
+        cancel,
+        |_| Ok(()),
+        move || {
+            let specs: Vec<_> = spec_jsons.iter().map(|j| parse(j)).collect();
+            run_batch_opts(&specs, threads, &opts)
+        },
+    )?;
     let list = PyList::empty(py);
     for r in results {
         match r {
