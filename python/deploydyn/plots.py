@@ -168,7 +168,7 @@ def fig_angles(result: Result) -> Figure:
     """Figure 8: Krylov angles (roll, pitch, yaw) of B relative to O, unwrapped."""
     fig, (ax,) = _figure(1)
     for col, label, c in zip(
-        ("roll_deg", "pitch_deg", "yaw_deg"), ("roll φ", "pitch ϑ", "yaw ψ"), _COLORS, strict=True
+        ("roll_deg", "pitch_deg", "yaw_deg"), ("roll φ", "pitch ϑ", "yaw"), _COLORS, strict=True
     ):
         ax.plot(result.t, result[col], color=c, linewidth=1.4, label=label)
     ax.set_xlabel("time t [s]")
@@ -187,10 +187,10 @@ def fig_rates(result: Result) -> Figure:
     ):
         ax.plot(result.t, result[col], color=c, linewidth=1.4, label=label)
     ax.set_xlabel("time t [s]")
-    ax.set_ylabel("angular velocity, B axes [rad/s]")
+    ax.set_ylabel("absolute rate of B, B axes [rad/s]")
     ax.legend(loc="best")
     _deploy_window(ax, result)
-    fig.suptitle(_title(result, "Angular velocity"))
+    fig.suptitle(_title(result, "Absolute angular rate of B"))
     return fig
 
 
@@ -206,9 +206,9 @@ def fig_momentum_error(result: Result) -> Figure:
         ax.plot(result.t, d, color=_COLORS[0], linewidth=1.0)
         ax.set_title("|ΔK_N| is zero at every output time", fontsize=10)
     ax.set_xlabel("time t [s]")
-    ax.set_ylabel("|K_N(t) − K_N(0)| [kg m²/s]")
+    ax.set_ylabel("|K_N(t) − K_N(0) − ∫m_N dt| [kg m²/s]")
     _deploy_window(ax, result)
-    fig.suptitle(_title(result, "Angular momentum error in N"))
+    fig.suptitle(_title(result, "Angular momentum balance error in N"))
     return fig
 
 

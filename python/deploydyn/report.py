@@ -670,7 +670,8 @@ def _series_figure(
         template="plotly_white",
         height=60 + height_per_panel * len(panels),
         margin={"l": 80, "r": 20, "t": 30, "b": 45},
-        legend={"orientation": "h", "y": 1.02, "yanchor": "bottom", "x": 1.0, "xanchor": "right"},
+        # top left: clear of plotly's toolbar, which sits top right
+        legend={"orientation": "h", "y": 1.02, "yanchor": "bottom", "x": 0.0, "xanchor": "left"},
         hovermode="x unified",
     )
     return fig
@@ -703,14 +704,15 @@ def _figures(result: Result) -> list[tuple[str, str, Any]]:
     fig7 = _series_figure(
         r,
         [[("Θ<sub>xx</sub>", r["Jxx_kgm2"]), ("Θ<sub>yy</sub>", r["Jyy_kgm2"]), ("Θ<sub>zz</sub>", r["Jzz_kgm2"])]],
-        ["Θ [kg m²]"],
+        ["Θ [kg m²] (log scale)"],
+        log_panels=(0,),
         height_per_panel=360,
     )
     heading7 = "Figure 7 — diagonal of the inertia tensor Θ<sup>C</sup> about the system centre of mass C"
     out.append(("fig7", heading7, fig7))
     fig8 = _series_figure(
         r,
-        [[("roll φ", r["roll_deg"]), ("pitch ϑ", r["pitch_deg"]), ("yaw ψ", r["yaw_deg"])]],
+        [[("roll φ", r["roll_deg"]), ("pitch ϑ", r["pitch_deg"]), ("yaw", r["yaw_deg"])]],
         ["angle [deg]"],
         height_per_panel=360,
     )
@@ -721,17 +723,18 @@ def _figures(result: Result) -> list[tuple[str, str, Any]]:
         ["ω<sub>x</sub> [rad/s]", "ω<sub>y</sub> [rad/s]", "ω<sub>z</sub> [rad/s]"],
         height_per_panel=170,
     )
-    out.append(("fig9", "Figure 9 — absolute angular velocity ω of B, body axes", fig9))
+    out.append(("fig9", "Figure 9 — absolute rate of B: angular velocity ω of B relative to N, in B axes", fig9))
     kr = np.linalg.norm(np.stack([r["Krx_kgm2_s"], r["Kry_kgm2_s"], r["Krz_kgm2_s"]], axis=1), axis=1)
     fig_k = _series_figure(
         r,
         [[("|ΔK<sub>N</sub>|", r["dKN_kgm2_s"])], [("|K<sub>r</sub>|", kr)]],
-        ["|K<sub>N</sub>(t) − K<sub>N</sub>(0)| [kg m²/s]", "|K<sub>r</sub>| [kg m²/s]"],
+        ["|K<sub>N</sub>(t) − K<sub>N</sub>(0) − ∫m<sub>N</sub>dt| [kg m²/s]", "|K<sub>r</sub>| [kg m²/s]"],
         log_panels=(0,),
         height_per_panel=220,
     )
     heading = (
-        "Momentum check — |K<sub>N</sub>(t) − K<sub>N</sub>(0)| (log scale) and |K<sub>r</sub>| of the moving parts"
+        "Momentum check — balance error |K<sub>N</sub>(t) − K<sub>N</sub>(0) − ∫m<sub>N</sub>dt| (log scale; the "
+        "drift of K<sub>N</sub> without torques) and |K<sub>r</sub>| of the moving parts"
     )
     out.append(("figK", heading, fig_k))
     if _gravity_gradient(r):
