@@ -254,3 +254,22 @@ def test_run_shows_progress_on_a_terminal_only(tmp_path):
     assert "deploydyn: [" in text and "% " in text and "of 300 s" in text
     q = subprocess.run([*args[:5], str(tmp_path / "b"), *args[6:]], capture_output=True, text=True)
     assert q.returncode == 0 and "deploydyn: [" not in q.stderr
+
+
+def test_every_cli_option_has_help_text():
+    import argparse
+
+    from deploydyn.cli import _build_parser
+
+    missing = []
+
+    def walk(p: argparse.ArgumentParser, path: list[str]) -> None:
+        for a in p._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                for name, sp in a.choices.items():
+                    walk(sp, [*path, name])
+            elif not a.help and a.dest != "help":
+                missing.append(" ".join([*path, *(a.option_strings or [a.dest])]))
+
+    walk(_build_parser(), ["deploydyn"])
+    assert missing == [], missing

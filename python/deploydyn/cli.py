@@ -74,18 +74,21 @@ def _build_parser() -> argparse.ArgumentParser:
     csub.add_parser("schema", help="print the JSON Schema of scenario files (for TOML editors, e.g. taplo)")
     csub.add_parser("reference", help="print the key reference table (Markdown, as in the README)")
     show = csub.add_parser("show", help="print a scenario resolved with every key (validates it)")
-    show.add_argument("scenario", nargs="?", metavar="SCENARIO.toml")
-    show.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE", dest="sets")
+    show.add_argument("scenario", nargs="?", metavar="SCENARIO.toml", help="scenario file (default: the paper's)")
+    show.add_argument(
+        "--set", action="append", default=[], metavar="KEY.PATH=VALUE", dest="sets",
+        help="override one key (a TOML value; bodies by name: bodies.NAME.key); repeatable",
+    )  # fmt: skip
 
     pl = sub.add_parser("plot", help="(re)draw the figures of a result directory")
-    pl.add_argument("directory", metavar="DIR")
-    pl.add_argument("--format", choices=("png", "svg", "pdf"), default="png")
-    pl.add_argument("--quiet", action="store_true")
+    pl.add_argument("directory", metavar="DIR", help="a result directory written by 'deploydyn run'")
+    pl.add_argument("--format", choices=("png", "svg", "pdf"), default="png", help="image format (default png)")
+    pl.add_argument("--quiet", action="store_true", help="do not list the files written")
 
     rp = sub.add_parser("report", help="(re)build report.html (and attitude.aem) of a result directory")
-    rp.add_argument("directory", metavar="DIR")
+    rp.add_argument("directory", metavar="DIR", help="a result directory written by 'deploydyn run'")
     rp.add_argument("--no-aem", action="store_true", help="do not rewrite attitude.aem")
-    rp.add_argument("--quiet", action="store_true")
+    rp.add_argument("--quiet", action="store_true", help="do not list the files written")
 
     from .sweep_cli import add_subcommands
 
