@@ -27,6 +27,7 @@ import hashlib
 import json
 import math
 import os
+import re
 import sqlite3
 import sys
 import threading
@@ -259,10 +260,21 @@ class _DaskRunner:
 # --------------------------------------------------------------------------------------------
 # Evaluating candidates
 # --------------------------------------------------------------------------------------------
+_SEG = re.compile(r"([A-Za-z_]\w*)((?:\[\d+\])*)")
+
+
 def _metric(summary: Mapping[str, Any], name: str) -> float:
+    """The numeric field ``name`` (``final.krylov_deg[1]``, ``turn_deg[0]``) of a summary."""
+    v: Any = summary
     try:
-        v = keypath.get(summary, name)
-    except (KeyError, IndexError, TypeError, ConfigError):
+        for part in name.split("."):
+            m = _SEG.fullmatch(part)
+            if m is None:
+                raise KeyError(name)
+            v = v[m.group(1)]
+            for i in re.findall(r"\[(\d+)\]", m.group(2)):
+                v = v[int(i)]
+    except (KeyError, IndexError, TypeError):
         raise KeyError(name) from None
     if isinstance(v, bool):
         return float(v)
@@ -466,6 +478,12 @@ def _run_nelder_mead(spec: DesignSpec, combo: Combo, ev: _Evaluator, budget: int
 
 
 def _run_nsga2(spec: DesignSpec, combo: Combo, ev: _Evaluator, budget: int) -> None:
+    try:  # pymoo prints a note when its compiled modules are missing; the pure-Python ones are used
+        from pymoo.config import Config
+
+        Config.warnings["not_compiled"] = False
+    except Exception:  # pragma: no cover - other pymoo versions
+        pass
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.core.problem import Problem
     from pymoo.optimize import minimize

@@ -38,6 +38,7 @@ import itertools
 import json
 import math
 import os
+import re
 import tomllib
 import zlib
 from collections.abc import Mapping, Sequence
@@ -447,7 +448,7 @@ def _term(text: Any, where: str, scenario_keys: set[str], free_keys: set[str]) -
     e = parse_expr(text, where)
     metrics, keys = [], []
     for name in e.names():
-        plain = str(keypath.parse(name).unindexed())
+        plain = re.sub(r"\[\d+\]", "", name)
         if plain in scenario_keys or name in free_keys or plain in free_keys or _law_of_safe(name) in free_keys:
             keys.append(name)
         else:
