@@ -34,7 +34,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .aem import DEFAULT_EPOCH_UTC, DEFAULT_OBJECT_ID, DEFAULT_OBJECT_NAME, _utc_naive, inertial_attitude
+from .aem import (
+    DEFAULT_EPOCH_UTC,
+    DEFAULT_OBJECT_ID,
+    DEFAULT_OBJECT_NAME,
+    _utc_naive,
+    inertial_attitude,
+)
 from .oem import orbit_states, select_rows
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -65,7 +71,9 @@ def gmst_rad(base: _dt.datetime, t_s: np.ndarray) -> np.ndarray:
         midnight = d.replace(hour=0, minute=0, second=0, microsecond=0)
         sec = (d - midnight).total_seconds()
         big_t = ((midnight - j2000).total_seconds() / 86400.0) / 36525.0
-        g0 = 24110.54841 + big_t * (8640184.812866 + big_t * (0.093104 - 6.2e-6 * big_t))
+        g0 = 24110.54841 + big_t * (
+            8640184.812866 + big_t * (0.093104 - 6.2e-6 * big_t)
+        )
         ratio = 1.002737909350795 + big_t * (5.9006e-11 - 5.9e-15 * big_t)
         out[k] = (g0 + ratio * sec) * (2.0 * math.pi / 86400.0)
     return out
@@ -94,12 +102,22 @@ def _sign_continuous(q: np.ndarray) -> np.ndarray:
     return q
 
 
-def fixed_attitude(result: Result, epoch_utc: str | _dt.datetime | None = None) -> np.ndarray:
+def fixed_attitude(
+    result: Result, epoch_utc: str | _dt.datetime | None = None
+) -> np.ndarray:
     """q_FB (n, 4), scalar first: body B → CesiumJS's Earth-fixed axes F (v_F = R(q_FB) v_B)."""
     base = _utc_naive(epoch_utc if epoch_utc is not None else _epoch_of(result))
     q_nb = np.asarray(inertial_attitude(result), dtype=np.float64)
     theta = gmst_rad(base, np.asarray(result.t, dtype=np.float64))
-    q_fn = np.stack([np.cos(theta / 2), np.zeros_like(theta), np.zeros_like(theta), -np.sin(theta / 2)], axis=1)
+    q_fn = np.stack(
+        [
+            np.cos(theta / 2),
+            np.zeros_like(theta),
+            np.zeros_like(theta),
+            -np.sin(theta / 2),
+        ],
+        axis=1,
+    )
     q = _quat_mul(q_fn, q_nb)
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     return _sign_continuous(q)
@@ -115,9 +133,9 @@ def _epoch_of(result: Result) -> str:
 
 def _iso(base: _dt.datetime, t_s: float, *, up: bool = False) -> str:
     """``base + t_s`` as ISO 8601 UTC with microseconds and a ``Z`` (rounded up when ``up``)."""
-    total = (Decimal(base.microsecond) / Decimal(1_000_000) + Decimal(repr(float(t_s)))).quantize(
-        _US, rounding=ROUND_CEILING if up else ROUND_HALF_EVEN
-    )
+    total = (
+        Decimal(base.microsecond) / Decimal(1_000_000) + Decimal(repr(float(t_s)))
+    ).quantize(_US, rounding=ROUND_CEILING if up else ROUND_HALF_EVEN)
     whole = int(total.to_integral_value(rounding="ROUND_FLOOR"))
     us = int(((total - whole) / _US).to_integral_value())
     d = base.replace(microsecond=0) + _dt.timedelta(seconds=whole)
@@ -141,7 +159,12 @@ def czml_document(
 
     need("czml3", "CZML export")
     from czml3 import Document, Packet
-    from czml3.enums import ClockRanges, ClockSteps, InterpolationAlgorithms, ReferenceFrames
+    from czml3.enums import (
+        ClockRanges,
+        ClockSteps,
+        InterpolationAlgorithms,
+        ReferenceFrames,
+    )
     from czml3.properties import (
         Box,
         BoxDimensions,
@@ -162,16 +185,26 @@ def czml_document(
         raise ValueError("the result has no scenario: its orbit and epoch are unknown")
     if len(result) == 0:
         raise ValueError("write_czml: the result has no rows")
-    if not (isinstance(step_s, (int, float)) and math.isfinite(step_s) and step_s >= 0.0):
-        raise ValueError(f"step_s: {step_s!r} must be a finite number >= 0 (0 keeps every output row)")
+    if not (
+        isinstance(step_s, (int, float)) and math.isfinite(step_s) and step_s >= 0.0
+    ):
+        raise ValueError(
+            f"step_s: {step_s!r} must be a finite number >= 0 (0 keeps every output row)"
+        )
     t_all = np.asarray(result.t, dtype=np.float64)
     if np.any(np.diff(t_all) <= 0.0):
         raise ValueError("write_czml: output times are not strictly increasing")
     sc = result.scenario.to_dict()
     craft = sc.get("spacecraft") or {}
     base = _utc_naive(epoch_utc if epoch_utc is not None else _epoch_of(result))
-    name = object_name if object_name is not None else str(craft.get("name", DEFAULT_OBJECT_NAME))
-    oid = object_id if object_id is not None else str(craft.get("id", DEFAULT_OBJECT_ID))
+    name = (
+        object_name
+        if object_name is not None
+        else str(craft.get("name", DEFAULT_OBJECT_NAME))
+    )
+    oid = (
+        object_id if object_id is not None else str(craft.get("id", DEFAULT_OBJECT_ID))
+    )
 
     rows = select_rows(t_all, float(step_s))
     t = t_all[rows]
@@ -228,7 +261,9 @@ def czml_document(
         point=Point(color=Color(rgba=[255, 200, 0, 255]), pixelSize=6),
         box=Box(
             dimensions=BoxDimensions(cartesian=[2.0, 2.0, 2.0]),
-            material=Material(solidColor=SolidColorMaterial(color=Color(rgba=[200, 200, 220, 255]))),
+            material=Material(
+                solidColor=SolidColorMaterial(color=Color(rgba=[200, 200, 220, 255]))
+            ),
         ),
         label=Label(text=name, show=True),
         path=Path(
@@ -236,7 +271,9 @@ def czml_document(
             width=1.5,
             leadTime=0,
             trailTime=float(t[-1] - t[0]),
-            material=PolylineMaterial(solidColor=SolidColorMaterial(color=Color(rgba=[255, 200, 0, 160]))),
+            material=PolylineMaterial(
+                solidColor=SolidColorMaterial(color=Color(rgba=[255, 200, 0, 160]))
+            ),
         ),
     )
     return Document(packets=[doc, craft_packet])
@@ -252,7 +289,13 @@ def write_czml(
     object_id: str | None = None,
 ) -> int:
     """Write :func:`czml_document` to ``path`` (compact JSON); returns the number of samples."""
-    doc = czml_document(result, step_s=step_s, epoch_utc=epoch_utc, object_name=object_name, object_id=object_id)
+    doc = czml_document(
+        result,
+        step_s=step_s,
+        epoch_utc=epoch_utc,
+        object_name=object_name,
+        object_id=object_id,
+    )
     text = doc.dumps()
     p = os.fspath(path)
     tmp = f"{p}.tmp-{os.getpid()}"

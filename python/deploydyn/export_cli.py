@@ -37,9 +37,13 @@ def _step(text: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a number of seconds"
+        ) from None
     if not (math.isfinite(v) and v >= 0.0):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number of seconds >= 0")
+        raise argparse.ArgumentTypeError(
+            f"{text!r} must be a finite number of seconds >= 0"
+        )
     return v
 
 
@@ -52,9 +56,21 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "attitude as a CZML document for CesiumJS (position in INERTIAL, orientation body -> Earth-fixed); "
         "--oem writes the circular orbit as a CCSDS OEM v2 (EME2000, km, km/s) to go with attitude.aem.",
     )
-    e.add_argument("directory", metavar="DIR", help="result directory (timeseries.csv, summary.json)")
-    e.add_argument("--czml", action="store_true", help="write a CZML document (default DIR/deploydyn.czml)")
-    e.add_argument("--oem", action="store_true", help="write a CCSDS OEM v2 KVN file (default DIR/orbit.oem)")
+    e.add_argument(
+        "directory",
+        metavar="DIR",
+        help="result directory (timeseries.csv, summary.json)",
+    )
+    e.add_argument(
+        "--czml",
+        action="store_true",
+        help="write a CZML document (default DIR/deploydyn.czml)",
+    )
+    e.add_argument(
+        "--oem",
+        action="store_true",
+        help="write a CCSDS OEM v2 KVN file (default DIR/orbit.oem)",
+    )
     e.add_argument(
         "--out",
         default=None,
@@ -69,7 +85,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="keep one sample every SECONDS of the output times (0: every row; "
         "default: every row for CZML, 10 s for OEM)",
     )
-    e.add_argument("--quiet", action="store_true", help="do not print the paths written")
+    e.add_argument(
+        "--quiet", action="store_true", help="do not print the paths written"
+    )
     e.set_defaults(export_func=run)
     return e
 
@@ -111,7 +129,9 @@ def run(args: argparse.Namespace) -> int:
             from .oem import DEFAULT_STEP_S, OEM_NAME, write_oem
 
             p = Path(args.out) if args.out is not None else d / OEM_NAME
-            n = write_oem(res, p, step_s=DEFAULT_STEP_S if args.step is None else args.step)
+            n = write_oem(
+                res, p, step_s=DEFAULT_STEP_S if args.step is None else args.step
+            )
             written.append((p, n, "states"))
     except MissingExtraError as e:
         _err(str(e))

@@ -29,12 +29,19 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .aem import DEFAULT_EPOCH_UTC, DEFAULT_OBJECT_ID, DEFAULT_OBJECT_NAME, ORIGINATOR, _utc_naive, format_epoch
+from .aem import (
+    DEFAULT_EPOCH_UTC,
+    DEFAULT_OBJECT_ID,
+    DEFAULT_OBJECT_NAME,
+    ORIGINATOR,
+    _utc_naive,
+    format_epoch,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     from .results import Result
 
-__all__ = ["OEM_NAME", "DEFAULT_STEP_S", "orbit_states", "select_rows", "write_oem"]
+__all__ = ["DEFAULT_STEP_S", "OEM_NAME", "orbit_states", "select_rows", "write_oem"]
 
 #: File name of the OEM in a result directory.
 OEM_NAME = "orbit.oem"
@@ -49,13 +56,24 @@ LAGRANGE_DEGREE = 7
 def _quat_columns(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """First, second and third columns of R(q) for (n, 4) scalar-first unit quaternions."""
     l0, l1, l2, l3 = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    c0 = np.stack([1 - 2 * (l2 * l2 + l3 * l3), 2 * (l1 * l2 + l0 * l3), 2 * (l1 * l3 - l0 * l2)], axis=1)
-    c1 = np.stack([2 * (l1 * l2 - l0 * l3), 1 - 2 * (l1 * l1 + l3 * l3), 2 * (l2 * l3 + l0 * l1)], axis=1)
-    c2 = np.stack([2 * (l1 * l3 + l0 * l2), 2 * (l2 * l3 - l0 * l1), 1 - 2 * (l1 * l1 + l2 * l2)], axis=1)
+    c0 = np.stack(
+        [1 - 2 * (l2 * l2 + l3 * l3), 2 * (l1 * l2 + l0 * l3), 2 * (l1 * l3 - l0 * l2)],
+        axis=1,
+    )
+    c1 = np.stack(
+        [2 * (l1 * l2 - l0 * l3), 1 - 2 * (l1 * l1 + l3 * l3), 2 * (l2 * l3 + l0 * l1)],
+        axis=1,
+    )
+    c2 = np.stack(
+        [2 * (l1 * l3 + l0 * l2), 2 * (l2 * l3 - l0 * l1), 1 - 2 * (l1 * l1 + l2 * l2)],
+        axis=1,
+    )
     return c0, c1, c2
 
 
-def orbit_states(result: Result, t_s: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def orbit_states(
+    result: Result, t_s: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Position [m] and velocity [m/s] in N, each (n, 3), at ``t_s`` (default: the output times)."""
     from . import _core
 
@@ -66,7 +84,9 @@ def orbit_states(result: Result, t_s: np.ndarray | None = None) -> tuple[np.ndar
     a = R_EARTH_M + float(orbit["altitude_m"])
     w = math.sqrt(MU_EARTH_M3_S2 / (a * a * a))
     ident = np.tile([1.0, 0.0, 0.0, 0.0], (t.size, 1))
-    q_no = np.asarray(_core.inertial_attitude(result.scenario.to_json(), t.tolist(), ident.tolist()))
+    q_no = np.asarray(
+        _core.inertial_attitude(result.scenario.to_json(), t.tolist(), ident.tolist())
+    )
     vhat, _hhat, rhat = _quat_columns(q_no)
     return a * rhat, a * w * vhat
 
@@ -114,17 +134,29 @@ def write_oem(
     ``epoch_utc``, ``object_name`` and ``object_id`` default to the scenario's values (the same
     as in ``attitude.aem``); ``creation_date`` to now (UTC).
     """
-    if not (isinstance(step_s, (int, float)) and math.isfinite(step_s) and step_s >= 0.0):
-        raise ValueError(f"step_s: {step_s!r} must be a finite number >= 0 (0 keeps every output row)")
+    if not (
+        isinstance(step_s, (int, float)) and math.isfinite(step_s) and step_s >= 0.0
+    ):
+        raise ValueError(
+            f"step_s: {step_s!r} must be a finite number >= 0 (0 keeps every output row)"
+        )
     sc = result.scenario.to_dict() if result.scenario is not None else {}
     sim = sc.get("simulation") or {}
     craft = sc.get("spacecraft") or {}
-    epoch = epoch_utc if epoch_utc is not None else sim.get("epoch_utc", DEFAULT_EPOCH_UTC)
-    name = object_name if object_name is not None else craft.get("name", DEFAULT_OBJECT_NAME)
+    epoch = (
+        epoch_utc if epoch_utc is not None else sim.get("epoch_utc", DEFAULT_EPOCH_UTC)
+    )
+    name = (
+        object_name
+        if object_name is not None
+        else craft.get("name", DEFAULT_OBJECT_NAME)
+    )
     oid = object_id if object_id is not None else craft.get("id", DEFAULT_OBJECT_ID)
     base = _utc_naive(epoch)
     created = (
-        _dt.datetime.now(_dt.UTC).replace(tzinfo=None) if creation_date is None else _utc_naive(creation_date)
+        _dt.datetime.now(_dt.UTC).replace(tzinfo=None)
+        if creation_date is None
+        else _utc_naive(creation_date)
     )
     if len(result) == 0:
         raise ValueError("write_oem: the result has no rows")
@@ -156,7 +188,10 @@ def write_oem(
         f"STOP_TIME = {format_epoch(base, t[-1])}",
     ]
     if t.size > 1:
-        lines += ["INTERPOLATION = LAGRANGE", f"INTERPOLATION_DEGREE = {min(LAGRANGE_DEGREE, t.size - 1)}"]
+        lines += [
+            "INTERPOLATION = LAGRANGE",
+            f"INTERPOLATION_DEGREE = {min(LAGRANGE_DEGREE, t.size - 1)}",
+        ]
     lines += ["META_STOP", ""]
     body = [
         " ".join((format_epoch(base, ti), *(_num(x) for x in (*ri, *vi))))
