@@ -1,4 +1,4 @@
-"""Command line: ``deploydyn run | config | plot | report | sweep | sweep-export | sweep-plot``.
+"""Command line: ``deploydyn run | config | plot | report | export | sweep | sweep-export | sweep-plot``.
 
 Exit codes: 0 success (also a run flagged "inaccurate", with a warning), 1 a run that failed
 numerically (its partial result is still written) or an unexpected I/O error, 2 bad input
@@ -93,6 +93,9 @@ def _build_parser() -> argparse.ArgumentParser:
     from .sweep_cli import add_subcommands
 
     add_subcommands(sub)
+    from .export_cli import add_parser as add_export_parser
+
+    add_export_parser(sub)
     return p
 
 
@@ -301,6 +304,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 return _cmd_report(args)
             if args.command == "plot":
                 return _cmd_plot(args)
+            if args.command == "export":
+                from .export_cli import run as run_export
+
+                return run_export(args)
             return int(args.sweep_func(args))
         except _UsageError as e:
             _err(str(e))
