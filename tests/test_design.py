@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import signal
 import sqlite3
 import subprocess
@@ -14,10 +13,9 @@ import sys
 import time
 from pathlib import Path
 
+import deploydyn as dd
 import numpy as np
 import pytest
-
-import deploydyn as dd
 from deploydyn.design import design
 from deploydyn.design_expr import parse_expr
 from deploydyn.design_spec import DesignSpec
@@ -263,7 +261,7 @@ def test_sequencing_outputs_and_best_toml_rerun(tmp_path: Path) -> None:
 
 
 def _cli(*args: str, **kw: object) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "deploydyn.design_cli", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "deploydyn.design_cli", *args], check=False, capture_output=True, text=True,
                           cwd=ROOT, timeout=300, **kw)
 
 

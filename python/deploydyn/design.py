@@ -45,7 +45,7 @@ from .config import Scenario
 from .design_spec import Combo, DesignSpec
 from .errors import ConfigError
 
-__all__ = ["DesignInterrupted", "DesignResult", "design", "LEDGER_NAME"]
+__all__ = ["LEDGER_NAME", "DesignInterrupted", "DesignResult", "design"]
 
 LEDGER_NAME = "design.sqlite"
 #: Score of an infeasible candidate: INFEASIBLE * (1 + total relative violation).
@@ -145,7 +145,7 @@ class Ledger:
         hs = list(dict.fromkeys(hashes))
         for i in range(0, len(hs), 500):
             part = hs[i : i + 500]
-            q = "SELECT * FROM evals WHERE hash IN (%s)" % ",".join("?" * len(part))
+            q = "SELECT * FROM evals WHERE hash IN ({})".format(",".join("?" * len(part)))
             for row in self.db.execute(q, part):
                 out[row[0]] = _row_record(row)
         return out
@@ -187,7 +187,7 @@ def _finite(x: float) -> float | None:
 
 def _row_record(row: Sequence[Any]) -> Record:
     h, seq, combo, vals, status, objs, cons, viol, score, msg, nf = row
-    f = lambda xs: [math.nan if x is None else float(x) for x in json.loads(xs)]  # noqa: E731
+    f = lambda xs: [math.nan if x is None else float(x) for x in json.loads(xs)]
     return Record(h, int(combo), json.loads(vals), status, f(objs), f(cons),
                   math.inf if viol is None else float(viol), float(score), msg, int(nf), int(seq))
 
@@ -334,7 +334,7 @@ class _Evaluator:
                     n_failed += 1
                     message = message or f"the summary has no numeric field {e.args[0]}"
                     break
-                d = sc._d  # noqa: SLF001 - read-only view of the resolved scenario
+                d = sc._d
                 for name in t.keys:
                     v = keypath.get(d, name)
                     env[name] = float(v) if isinstance(v, (int, float)) else math.nan
@@ -482,8 +482,8 @@ def _run_nsga2(spec: DesignSpec, combo: Combo, ev: _Evaluator, budget: int) -> N
         from pymoo.config import Config
 
         Config.warnings["not_compiled"] = False
-    except Exception:  # pragma: no cover - other pymoo versions
-        pass
+    except (ImportError, AttributeError, KeyError, TypeError):  # pragma: no cover - other pymoo versions
+        Config = None
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.core.problem import Problem
     from pymoo.optimize import minimize
@@ -611,9 +611,7 @@ def _best(records: Sequence[Record]) -> Record | None:
         if best is None:
             best = r
             continue
-        if r.feasible and (not best.feasible or r.objective < best.objective):
-            best = r
-        elif not r.feasible and not best.feasible and r.status != "failed" and (
+        if r.feasible and (not best.feasible or r.objective < best.objective) or not r.feasible and not best.feasible and r.status != "failed" and (
             best.status == "failed" or r.violation < best.violation
         ):
             best = r

@@ -53,7 +53,7 @@ from .config import BODY_SCHEMA, SCHEMA, Scenario
 from .design_expr import Expr, parse_expr
 from .errors import ConfigError
 
-__all__ = ["Combo", "Constraint", "DesignSpec", "Free", "Robust", "Term", "METHODS", "STATISTICS"]
+__all__ = ["METHODS", "STATISTICS", "Combo", "Constraint", "DesignSpec", "Free", "Robust", "Term"]
 
 METHODS = ("cmaes", "de", "nelder-mead", "nsga2")
 STATISTICS = ("mean", "max", "p95", "p99")
@@ -436,7 +436,7 @@ def _parse_free(raw_key: Any, spec: Any, base_d: Mapping[str, Any], known: list[
             raise _bad(f"{where}.n", n, "is not an integer in 1..64", "the number of free entries")
         return Free(key, "vector", lo, hi, n)
     if is_vec:
-        raise _bad(where, dict(spec), f"is a vector key: give n, the number of entries", "{ bounds = [lo, hi], n = N }")
+        raise _bad(where, dict(spec), "is a vector key: give n, the number of entries", "{ bounds = [lo, hi], n = N }")
     if sk is not None and sk.kind not in ("float", "vec3", "vec2", "inertia", "float_list"):
         raise _bad(where, raw_key, f"is a {sk.kind} key, which cannot have bounds", "choices = [...] for it")
     if sk is not None and sk.kind in ("vec3", "vec2") and not kp.segments[-1].index:
