@@ -457,7 +457,6 @@ def test_load_results_rejects_bad_times_and_unknown_statuses(tmp_path: Path, res
     one_error_line(run_cli("report", str(out)), 2, "status 'splendid'")
 
 
-@needs_lead("config.py (Scenario.__getstate__ returns the JSON text)")
 def test_a_scenario_cannot_be_changed_through_its_state() -> None:
     sc = dd.Scenario.paper()
     state = sc.__getstate__()
