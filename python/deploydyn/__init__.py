@@ -15,6 +15,7 @@ from __future__ import annotations
 from ._version import __version__
 from .api import simulate, simulate_batch
 from .config import ConfigError, Scenario
+from .design import DesignResult, design
 from .errors import DeploydynWarning, SimulationError
 from .io import ResultsError, load_results
 from .results import COLUMNS, Result
@@ -23,12 +24,14 @@ from .sweeps import load_sweep
 __all__ = [
     "COLUMNS",
     "ConfigError",
+    "DesignResult",
     "DeploydynWarning",
     "Result",
     "ResultsError",
     "Scenario",
     "SimulationError",
     "__version__",
+    "design",
     "load_results",
     "load_sweep",
     "simulate",

@@ -23,9 +23,11 @@ EXTRAS: dict[str, tuple[str, str]] = {
     "pandas": ("data", "data frames"),
     "xarray": ("data", "xarray datasets"),
     "h5netcdf": ("data", "NetCDF files"),
-    "scipy": ("analysis", "sampling and analysis"),
+    "scipy": ("analysis", "sampling, analysis and design"),
     "SALib": ("analysis", "sensitivity analysis"),
     "czml3": ("export", "CZML export"),
+    "cma": ("design", "programme design"),
+    "pymoo": ("design", "programme design"),
 }
 
 

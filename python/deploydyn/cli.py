@@ -1,4 +1,5 @@
-"""Command line: ``deploydyn run | config | plot | report | export | sweep | sweep-export | sweep-plot``.
+"""Command line: ``deploydyn run | config | plot | report | export | design | sweep | sweep-export |
+sweep-plot``.
 
 Exit codes: 0 success (also a run flagged "inaccurate", with a warning), 1 a run that failed
 numerically (its partial result is still written) or an unexpected I/O error, 2 bad input
@@ -96,6 +97,9 @@ def _build_parser() -> argparse.ArgumentParser:
     from .export_cli import add_parser as add_export_parser
 
     add_export_parser(sub)
+    from .design_cli import add_parser as add_design_parser
+
+    add_design_parser(sub)
     return p
 
 
@@ -304,6 +308,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 return _cmd_report(args)
             if args.command == "plot":
                 return _cmd_plot(args)
+            if args.command == "design":
+                return int(args.design_func(args))
             if args.command == "export":
                 from .export_cli import run as run_export
 

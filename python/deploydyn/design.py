@@ -43,6 +43,7 @@ from . import keypath
 from ._version import __version__
 from .config import Scenario
 from .design_spec import Combo, DesignSpec
+from ._extras import need
 from .errors import ConfigError
 
 __all__ = ["LEDGER_NAME", "DesignInterrupted", "DesignResult", "design"]
@@ -411,6 +412,7 @@ def _x0(spec: DesignSpec, combo: Combo) -> list[float]:
 def _run_cmaes(spec: DesignSpec, combo: Combo, ev: _Evaluator, budget: int) -> None:
     import warnings
 
+    need("cma", "design with method = \"cmaes\"")
     import cma
 
     d = len(combo.dims)
@@ -439,6 +441,7 @@ def _run_cmaes(spec: DesignSpec, combo: Combo, ev: _Evaluator, budget: int) -> N
 
 
 def _run_de(spec: DesignSpec, combo: Combo, ev: _Evaluator, budget: int) -> None:
+    need("scipy", "design with method = \"de\"")
     from scipy.optimize import differential_evolution
 
     d = len(combo.dims)
@@ -461,6 +464,7 @@ def _run_de(spec: DesignSpec, combo: Combo, ev: _Evaluator, budget: int) -> None
 
 
 def _run_nelder_mead(spec: DesignSpec, combo: Combo, ev: _Evaluator, budget: int) -> None:
+    need("scipy", "design with method = \"nelder-mead\"")
     from scipy.optimize import minimize
 
     start = ev.asked
@@ -478,6 +482,7 @@ def _run_nelder_mead(spec: DesignSpec, combo: Combo, ev: _Evaluator, budget: int
 
 
 def _run_nsga2(spec: DesignSpec, combo: Combo, ev: _Evaluator, budget: int) -> None:
+    need("pymoo", "design with method = \"nsga2\"")
     try:  # pymoo prints a note when its compiled modules are missing; the pure-Python ones are used
         from pymoo.config import Config
 
