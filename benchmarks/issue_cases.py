@@ -148,12 +148,14 @@ t_end = float(sys.argv[1])
 sc = dd.Scenario.paper()
 if t_end != 300.0:
     sc = sc.with_changes({"simulation.t_end_s": t_end})
+# the paper's carrier without the antenna (a variant both versions accept)
+scs = {"paper": sc, "rigid": sc.with_changes({"antenna": None})}
 r = dd.simulate(sc)  # warm-up
 fin = r.summary["final"]
 print(json.dumps({"file": dd.__file__, "version": dd.__version__, "steps": r.summary["steps"],
                   "q": list(fin["q"]), "omega": list(fin["omega_rad_s"])}), flush=True)
 for line in sys.stdin:
-    r = dd.simulate(sc)
+    r = dd.simulate(scs[line.strip()])
     print(repr(float(r.summary["engine_wall_s"])), flush=True)
 """
 
@@ -172,8 +174,8 @@ class Worker:
             raise RuntimeError(f"worker failed to start: {self.p.stderr.read().strip()[-400:]}")
         self.info = json.loads(line)
 
-    def run(self) -> float:
-        self.p.stdin.write("run\n")
+    def run(self, what: str = "paper") -> float:
+        self.p.stdin.write(what + "\n")
         self.p.stdin.flush()
         return float(self.p.stdout.readline())
 
@@ -212,6 +214,8 @@ def case_i9(smoke: bool, ref01: Path = DEFAULT_REF01) -> dict[str, Any]:
             old.run()
             new.run()
         out.update(paired(old.run, new.run, pairs))
+        # variant (hint, no target): the carrier alone, no carried body
+        out["rigid"] = paired(lambda: old.run("rigid"), lambda: new.run("rigid"), max(5, pairs // 2))
     except (OSError, RuntimeError, ValueError) as e:
         out["skipped"] = f"worker error: {e}"
     finally:
@@ -476,7 +480,7 @@ def rows(res: dict[str, Any]) -> list[dict[str, Any]]:
                           miss=(f"fastest runs: current {_ms(i9['b_min_s'])}, 0.1 {_ms(i9['a_min_s'])} "
                                 f"(ratio {i9['b_min_s'] / i9['a_min_s']:.3f}); both builds give the same final state "
                                 f"to {i9['final_q_diff']:.1e} (q) / {i9['final_omega_diff']:.1e} rad/s, so the "
-                                "difference is per-step cost. " + perf_compare(res))))
+                                "difference is per-step cost. " + rigid_compare(i9) + perf_compare(res))))
     i10 = res.get("i10")
     if i10 is not None:
         a, b, c = i10["a"], i10["b"], i10["c"]
@@ -569,6 +573,24 @@ def rows(res: dict[str, Any]) -> list[dict[str, Any]]:
         for r in t:
             r["met"] = "smoke"
     return t
+
+
+def rigid_compare(i9: dict[str, Any]) -> str:
+    rg = i9.get("rigid")
+    if not rg:
+        return ""
+    n = i9.get("steps") or 300000
+    return (f"Variant without the antenna (the carrier alone, same workers, {rg['pairs']} pairs): current "
+            f"{_ms(rg['b_s'])} vs 0.1 {_ms(rg['a_s'])}, ratio {rg['ratio']:.3f} (IQR {rg['ratio_q1']:.3f}–"
+            f"{rg['ratio_q3']:.3f}); with the ring the current build spends "
+            f"{(i9['b_s'] - i9['a_s']) / n * 1e9:.0f} ns more per RK4 step (medians; fastest runs "
+            f"{(i9['b_min_s'] - i9['a_min_s']) / n * 1e9:.0f} ns), i.e. about "
+            f"{(i9['b_min_s'] - i9['a_min_s']) / (2 * n) * 1e9:.0f} ns per mass-property evaluation (2 per step) "
+            f"against {(rg['b_min_s'] - rg['a_min_s']) / n * 1e9:+.0f} ns per step without it"
+            + (": the regression is in the carried-body path (the `Bodies` list and `Body` enum dispatch, the "
+               "generic `Law`), not in the integrator or the rigid-body equations. " if rg["ratio"] <= 1.05 else
+               "; the carrier alone is slower too, so part of the regression is in the integrator loop or the "
+               "rigid-body equations (see the profiles below). "))
 
 
 def perf_compare(res: dict[str, Any]) -> str:
