@@ -234,19 +234,17 @@ def test_the_interrupt_message_says_which_result_is_in_dir(tmp_path: Path, resul
     import deploydyn.io as dio
 
     real_replace = os.replace
-    state = {"n": 0}
 
     def replace(a, b):
-        state["n"] += 1
         real_replace(a, b)
-        if state["n"] == 1:  # the old result was just moved aside
+        if Path(a) == out:  # the old result was just moved aside
             os.kill(os.getpid(), signal.SIGINT)
             time.sleep(0.02)
 
     monkeypatch.setattr(dio.os, "replace", replace)
     from deploydyn import cli
 
-    monkeypatch.setattr(cli, "_run_engine", lambda sc, max_rows: result_b)
+    monkeypatch.setattr(cli, "_run_engine", lambda *a, **k: result_b)
     import io as _io
 
     err = _io.StringIO()
@@ -470,9 +468,9 @@ def test_a_scenario_cannot_be_changed_through_its_state() -> None:
     assert pickle.loads(pickle.dumps(sc)) == sc
 
 
-@needs_lead("__main__.py / cli.py (KeyboardInterrupt before the handlers are installed)")
+@needs_lead("__init__.py (lazy imports), __main__.py and cli.py (KeyboardInterrupt before the handlers)")
 def test_ctrl_c_right_at_start_prints_one_line_not_a_traceback(tmp_path: Path) -> None:
-    for delay in (0.02, 0.05, 0.08, 0.11, 0.15):
+    for delay in (0.03, 0.05, 0.08, 0.11, 0.15, 0.2):
         p = subprocess.Popen(
             [sys.executable, "-m", "deploydyn", "run", "--out", str(tmp_path / "o")],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True,
