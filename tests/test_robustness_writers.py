@@ -65,12 +65,17 @@ def _bounds(key) -> tuple[float, float]:
 #: test_a_subnormal_mass_is_refused_or_written (the validator accepts them today, the report
 #: then computes NaN).
 TINY = 1e-300
+#: Masses are drawn from 1e-6 kg up: below about 1e-100 kg the report overflows (the validator
+#: accepts any mass > 0 today; test_a_subnormal_mass_is_refused_or_written tracks it).
+MIN_MASS_KG = 1e-6
 
 
 def _number(key):
     lo, hi = _bounds(key)
-    if lo == 0.0 and ">" in key.range and ">=" not in key.range:
+    if 0.0 < lo < TINY:  # "> 0": the smallest normal-range number drawn is TINY
         lo = TINY
+    if key.path.endswith("mass_kg") and lo < MIN_MASS_KG:
+        lo = MIN_MASS_KG
     edges = [lo, hi, lo + (hi - lo) * 1e-9] if math.isfinite(hi - lo) else [lo, hi]
     finite = [e for e in edges if math.isfinite(e)]
     return st.one_of(
@@ -201,10 +206,11 @@ def test_the_0_1_crashers_are_refused_by_validation(key: str, value: str) -> Non
 
 
 @pytest.mark.xfail(strict=True, reason="needs the issue-14 change in the core: a lower bound for masses "
-                   "(spacecraft.mass_kg 5e-324 passes validation and the report's geometry is NaN)")
-def test_a_subnormal_mass_is_refused_or_written(tmp_path: Path) -> None:
+                   "(spacecraft.mass_kg 1e-300 or 5e-324 passes validation; the report overflows or is NaN)")
+@pytest.mark.parametrize("mass", [1e-100, 1e-300, 5e-324])
+def test_a_subnormal_mass_is_refused_or_written(tmp_path: Path, mass: float) -> None:
     try:
-        sc = dd.Scenario.paper().with_changes({**FAST, "spacecraft.mass_kg": 5e-324})
+        sc = dd.Scenario.paper().with_changes({**FAST, "spacecraft.mass_kg": mass})
     except dd.ConfigError as e:
         assert "; allowed:" in str(e)
         return

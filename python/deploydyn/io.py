@@ -480,13 +480,14 @@ def load_results(directory: str | os.PathLike[str]) -> Result:
         t = data[:, 0]
         if not np.all(np.isfinite(t)):
             i = int(np.flatnonzero(~np.isfinite(t))[0])
-            raise ResultsError(csv, f"has the time {t[i]!r} on data row {i + 1}; allowed: finite times")
+            raise ResultsError(csv, f"has the time {float(t[i])!r} on data row {i + 1}; allowed: finite times")
         steps = np.diff(t)
         if np.any(steps <= 0):
             i = int(np.flatnonzero(steps <= 0)[0])
             raise ResultsError(
                 csv,
-                f"has the time {t[i + 1]!r} after {t[i]!r} on data row {i + 2}; allowed: strictly increasing times",
+                f"has the time {float(t[i + 1])!r} after {float(t[i])!r} on data row {i + 2}; "
+                "allowed: strictly increasing times",
             )
     if "n_rows" in summary and isinstance(summary["n_rows"], int) and summary["n_rows"] != n:
         raise ResultsError(csv, f"has {n} data rows but summary.json says {summary['n_rows']}: truncated or mixed files")
