@@ -440,3 +440,35 @@ def test_zero_row_failures_reach_the_ledger_as_null(tmp_path: Path, monkeypatch:
         assert failed[m].isna().all(), m
     assert df[df["status"] == "ok"]["max_omega_rad_s"].notna().all()
     assert Sweep.from_file(p).n_runs == 10
+
+
+# --------------------------------------------------------------------------------------------
+# 10. Every bad-input message of the sweep commands says what is allowed
+# --------------------------------------------------------------------------------------------
+def test_every_bad_input_message_of_the_sweep_commands_says_what_is_allowed(tmp_path: Path) -> None:
+    p = make_sweep(tmp_path, n=6)
+    done = tmp_path / "done"
+    run_sweep(p, done, quiet=True)
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "foreign").mkdir()
+    (tmp_path / "foreign" / "sweep.sqlite").write_text("not a database")
+    (tmp_path / "bad.toml").write_text("x = [")
+    other = make_sweep(tmp_path, n=7, name="other.toml")
+    cases = [
+        ("sweep-export", str(tmp_path / "empty"), "--format", "csv"),
+        ("sweep-export", str(tmp_path / "foreign"), "--format", "csv"),
+        ("sweep-export", str(done), "--format", "csv", "--output", str(done)),
+        ("sweep-plot", str(done), "--x", "nokey", "--y", "max_omega_rad_s"),
+        ("sweep", str(p), "--out", str(tmp_path / "o"), "--chunk", "0"),
+        ("sweep", str(p), "--out", str(tmp_path / "o"), "--dask-local", "0"),
+        ("sweep", str(tmp_path / "nope.toml"), "--out", str(tmp_path / "o")),
+        ("sweep", str(tmp_path / "bad.toml"), "--out", str(tmp_path / "o")),
+        ("sweep", str(p), "--out", str(p)),
+        ("sweep", str(p), "--out", str(tmp_path / "foreign")),
+        ("sweep", str(other), "--out", str(done)),
+    ]
+    for args in cases:
+        r = run_cli(*args)
+        one_error_line(r.stderr, r.returncode, 2, "; allowed:")
+    with pytest.raises(SweepError, match="; allowed:"):
+        dd.sweeps.load_timeseries(done, 3)

@@ -297,10 +297,15 @@ def read_meta(directory: str | os.PathLike[str]) -> dict[str, str] | None:
         finally:
             con.close()
     except sqlite3.DatabaseError as e:
-        raise LedgerError(f"{path}: is not a deploydyn sweep ledger ({e})") from None
+        raise LedgerError(
+            f"{path}: is not a deploydyn sweep ledger ({e}); allowed: a ledger written by deploydyn sweep"
+        ) from None
     meta = {str(k): str(v) for k, v in rows}
     if "sweep_sha256" not in meta:
-        raise LedgerError(f"{path}: is not a deploydyn sweep ledger (no sweep_sha256 in its meta table)")
+        raise LedgerError(
+            f"{path}: is not a deploydyn sweep ledger (no sweep_sha256 in its meta table); "
+            "allowed: a ledger written by deploydyn sweep"
+        )
     return meta
 
 
@@ -507,7 +512,8 @@ def load_timeseries(directory: str | os.PathLike[str], run_id: int) -> dict[str,
     if not p.is_file():
         raise SweepError(
             str(p),
-            message=f"{p}: no time series for run {run_id} (metrics.timeseries_every_s = 0, or the run is not done)",
+            message=f"{p}: no time series for run {run_id} (metrics.timeseries_every_s = 0, or the run is not "
+            "done); allowed: a run_id of the ledger of a sweep with metrics.timeseries_every_s > 0",
         )
     try:
         with np.load(p, allow_pickle=False) as z:

@@ -219,7 +219,7 @@ def _existing(out: Path, sw: Sweep, restart: bool) -> tuple[dict[str, str] | Non
     except LedgerError as e:
         if restart:
             return None, set()
-        raise SweepError("--out", message=f"--out: {e}; allowed: --restart to replace it") from None
+        raise SweepError("--out", message=f"--out: {e}, or --restart to replace it") from None
     if meta is None or restart:
         return meta, set()
     lp = ledger_path(out)
