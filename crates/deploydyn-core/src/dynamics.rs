@@ -19,9 +19,9 @@ use std::sync::Arc;
 
 /// Dimension of the state vector.
 pub const STATE_DIM: usize = 7;
-/// Dimension of the state with the external angular impulse `∫ m_N dt` (N components, kg m²/s)
-/// appended: the momentum balance `K_N(t) = K_N(0) + ∫ m_N dt` is then checked against the
-/// impulse integrated alongside the attitude (torqued runs).
+/// Dimension of the state with the external angular impulse appended (in body axes, `P_B`,
+/// kg m²/s; see the `OdeSystem<10>` impl): the momentum balance `K_N(t) = K_N(0) + ∫ m_N dt`
+/// is then checked against the impulse integrated alongside the attitude (torqued runs).
 pub const STATE_DIM_IMPULSE: usize = 10;
 
 /// How often (in right-hand-side calls) the cancellation flag is read.
@@ -207,7 +207,25 @@ impl<P: MassPropsProvider> AttitudeDynamics<P> {
         let p = &self.cache.p[slot];
         let q: Quat = [y[0], y[1], y[2], y[3]];
         let w = Vector3::new(y[4], y[5], y[6]);
-        let tq = if self.torques.is_empty() { Vector3::zeros() } else { self.torque_b_nm(t, &q, &w, p) };
+        let tq = if self.torques.is_empty() {
+            Vector3::zeros()
+        } else if let [TorqueTerm::GravityGradient { rate_rad_s }] = self.torques.as_slice() {
+            // The common case, inlined: the zenith in B is the third row of R(Λ), written as the
+            // quadratic form dcm_row2 uses for the second (|Λ| = 1 to round-off here).
+            let (l0, l1, l2, l3) = (q[0], q[1], q[2], q[3]);
+            let z = Vector3::new(
+                2.0 * (l1 * l3 - l0 * l2),
+                2.0 * (l2 * l3 + l0 * l1),
+                l0 * l0 - l1 * l1 - l2 * l2 + l3 * l3,
+            );
+            (3.0 * rate_rad_s * rate_rad_s) * z.cross(&(p.theta_kgm2 * z))
+        } else {
+            let mut m = Vector3::zeros();
+            for term in &self.torques {
+                m += term.torque_b_nm(t, &q, &w, p);
+            }
+            m
+        };
         let wd = omega_dot(p, &w, &tq);
         let wo = self.orbit.rate_rad_s * dcm_row2(&q);
         let wr = w - wo;
@@ -236,7 +254,10 @@ impl<P: MassPropsProvider> OdeSystem<STATE_DIM> for AttitudeDynamics<P> {
     }
 }
 
-/// With the impulse: `d/dt ∫ m_N dt = m_N = C_NO(t) R(Λ) m_B` (Λ normalised).
+/// With the external angular impulse carried in body axes: `P_B = C_BN ∫₀ᵗ m_N dt` obeys
+/// `dP_B/dt = m_B − ω × P_B` (transport theorem), so the impulse in N is `C_NB(t) P_B(t)`
+/// ([`impulse_n`]). No rotation is needed in the right-hand side (the torque is already in B):
+/// the momentum balance costs a cross product per evaluation.
 impl<P: MassPropsProvider> OdeSystem<STATE_DIM_IMPULSE> for AttitudeDynamics<P> {
     type Error = CoreError;
 
@@ -248,11 +269,21 @@ impl<P: MassPropsProvider> OdeSystem<STATE_DIM_IMPULSE> for AttitudeDynamics<P> 
         dy: &mut [f64; STATE_DIM_IMPULSE],
     ) -> Result<(), CoreError> {
         let m_b = self.attitude_rhs(t, y, dy)?;
-        let q = quat_normalized(&[y[0], y[1], y[2], y[3]]);
-        let m_n = self.orbit.dcm_no(t) * (dcm_from_quat(&q) * m_b);
-        dy[7] = m_n.x;
-        dy[8] = m_n.y;
-        dy[9] = m_n.z;
+        let w = Vector3::new(y[4], y[5], y[6]);
+        let p = Vector3::new(y[7], y[8], y[9]);
+        let dp = m_b - w.cross(&p);
+        dy[7] = dp.x;
+        dy[8] = dp.y;
+        dy[9] = dp.z;
         Ok(())
+    }
+}
+
+impl<P: MassPropsProvider> AttitudeDynamics<P> {
+    /// The external angular impulse `∫₀ᵗ m_N dt` in N from the state with impulse (`P_B` in
+    /// components 7..10): `C_NO(t) R(Λ) P_B`.
+    pub fn impulse_n(&self, t_s: f64, y: &[f64]) -> Vector3<f64> {
+        let q = quat_normalized(&[y[0], y[1], y[2], y[3]]);
+        self.orbit.dcm_no(t_s) * (dcm_from_quat(&q) * Vector3::new(y[7], y[8], y[9]))
     }
 }

@@ -409,7 +409,7 @@ impl Observer {
         };
         self.prev_angles = Some(ang);
         let kn = self.model.angular_momentum_n(t, y, &props);
-        let impulse = if y.len() >= STATE_DIM_IMPULSE { Vector3::new(y[7], y[8], y[9]) } else { Vector3::zeros() };
+        let impulse = if y.len() >= STATE_DIM_IMPULSE { self.model.impulse_n(t, y) } else { Vector3::zeros() };
         let kn0 = *self.kn0.get_or_insert(kn);
         let dkn = if y.len() >= STATE_DIM_IMPULSE { (kn - kn0 - impulse).norm() } else { (kn - kn0).norm() };
         let kr = props.kr_kgm2_s;
@@ -586,11 +586,9 @@ pub fn run_with(
     let s = &spec.simulation;
     let torques = torque_terms(spec);
     let with_impulse = !torques.is_empty();
-    let mut sys = AttitudeDynamics::new(spec.carrier(), bodies.clone(), orbit, s.norm_gain_per_s);
-    sys.torques = torques;
-    sys.cancel = opts.cancel.clone();
     let a = spec.initial.krylov_angles_deg.map(f64::to_radians);
-    let y0 = sys.initial_state(krylov_to_quat(a[0], a[1], a[2]), Vector3::from(spec.initial.rate_rel_orbital_rad_s));
+    let y0 = AttitudeDynamics::new(spec.carrier(), crate::mass::NoBodies, orbit, s.norm_gain_per_s)
+        .initial_state(krylov_to_quat(a[0], a[1], a[2]), Vector3::from(spec.initial.rate_rel_orbital_rad_s));
     let times = spec.output_times();
     let gg = if spec.torque.gravity_gradient { Some(orbit.rate_rad_s) } else { None };
     let mut columns: Vec<String> = COLUMNS.iter().map(|c| c.to_string()).collect();
@@ -606,7 +604,7 @@ pub fn run_with(
     let jacobi_from_s =
         if gg.is_some() && spec.torque.constant_body_nm == [0.0; 3] { static_after.max(0.0) } else { f64::INFINITY };
     let mut obs = Observer {
-        model: AttitudeDynamics::new(spec.carrier(), bodies, orbit, s.norm_gain_per_s),
+        model: AttitudeDynamics::new(spec.carrier(), bodies.clone(), orbit, s.norm_gain_per_s),
         keep_rows: opts.keep_rows,
         n_columns,
         data: Vec::with_capacity(if opts.keep_rows { times.len() * n_columns } else { 0 }),
@@ -640,14 +638,26 @@ pub fn run_with(
         progress: opts.progress.clone(),
     };
     let t_end = s.t_end_s;
-    let breakpoints: Vec<f64> = sys.bodies.breakpoints_s().into_iter().filter(|&b| b > 0.0 && b < t_end).collect();
+    let breakpoints: Vec<f64> = bodies.breakpoints_s().into_iter().filter(|&b| b > 0.0 && b < t_end).collect();
     let start = Instant::now();
-    let result = if with_impulse {
-        let mut y = [0.0; STATE_DIM_IMPULSE];
-        y[..STATE_DIM].copy_from_slice(&y0);
-        integrate::<STATE_DIM_IMPULSE>(&mut sys, y, method, s, &times, &breakpoints, &mut obs)
-    } else {
-        integrate::<STATE_DIM>(&mut sys, y0, method, s, &times, &breakpoints, &mut obs)
+    // One ring alone (the paper's case) runs with the ring itself as the provider: the same
+    // arithmetic as through the list, with the list's dispatch and copies compiled away.
+    let single_ring = match bodies.items.as_slice() {
+        [only] => match &only.body {
+            crate::mass::bodies::Body::Ring(r) => Some(r.clone()),
+            _ => None,
+        },
+        _ => None,
+    };
+    let (result, props_evals) = match single_ring {
+        Some(ring) => {
+            let sys = AttitudeDynamics::new(spec.carrier(), ring, orbit, s.norm_gain_per_s);
+            solve(sys, torques, opts, with_impulse, y0, method, s, &times, &breakpoints, &mut obs)
+        }
+        None => {
+            let sys = AttitudeDynamics::new(spec.carrier(), bodies.clone(), orbit, s.norm_gain_per_s);
+            solve(sys, torques, opts, with_impulse, y0, method, s, &times, &breakpoints, &mut obs)
+        }
     };
     let engine_wall_s = start.elapsed().as_secs_f64();
     if let Err(e) = &result {
@@ -789,7 +799,7 @@ pub fn run_with(
             t_fail_s: t_fail,
             method,
             stats,
-            props_evals: sys.props_evals(),
+            props_evals,
             engine_wall_s,
             max_dkn_kgm2_s: obs.max_dkn,
             max_kr_kgm2_s: obs.max_kr,
@@ -821,8 +831,35 @@ fn is_cancel(e: &SolveError<CoreError>) -> bool {
     )
 }
 
-fn integrate<const N: usize>(
-    sys: &mut AttitudeDynamics<Bodies>,
+/// Integrate with the provider `P`, with or without the impulse state; returns the result and
+/// the number of distinct mass-property evaluations.
+#[allow(clippy::too_many_arguments)]
+fn solve<P: MassPropsProvider>(
+    mut sys: AttitudeDynamics<P>,
+    torques: Vec<TorqueTerm>,
+    opts: &RunOptions,
+    with_impulse: bool,
+    y0: [f64; STATE_DIM],
+    method: Method,
+    s: &crate::scenario::SimulationSpec,
+    times: &[f64],
+    breakpoints: &[f64],
+    obs: &mut Observer,
+) -> (Result<SolveStats, SolveError<CoreError>>, u64) {
+    sys.torques = torques;
+    sys.cancel = opts.cancel.clone();
+    let r = if with_impulse {
+        let mut y = [0.0; STATE_DIM_IMPULSE];
+        y[..STATE_DIM].copy_from_slice(&y0);
+        integrate::<STATE_DIM_IMPULSE, P>(&mut sys, y, method, s, times, breakpoints, obs)
+    } else {
+        integrate::<STATE_DIM, P>(&mut sys, y0, method, s, times, breakpoints, obs)
+    };
+    (r, sys.props_evals())
+}
+
+fn integrate<const N: usize, P: MassPropsProvider>(
+    sys: &mut AttitudeDynamics<P>,
     y0: [f64; N],
     method: Method,
     s: &crate::scenario::SimulationSpec,
@@ -831,7 +868,7 @@ fn integrate<const N: usize>(
     obs: &mut Observer,
 ) -> Result<SolveStats, SolveError<CoreError>>
 where
-    AttitudeDynamics<Bodies>: OdeSystem<N, Error = CoreError>,
+    AttitudeDynamics<P>: OdeSystem<N, Error = CoreError>,
 {
     match method {
         Method::Rk4 => rk4(sys, y0, s.step_s, times, |t, y| obs.observe(t, y)),
