@@ -22,7 +22,13 @@ from pathlib import Path
 import deploydyn as dd
 import pytest
 from conftest import run_cli
-from deploydyn.ledger import LOCK_NAME, METRICS, LedgerIOError, SweepLock, metrics_from_summary
+from deploydyn.ledger import (
+    LOCK_NAME,
+    METRICS,
+    LedgerIOError,
+    SweepLock,
+    metrics_from_summary,
+)
 from deploydyn.sweeps import Sweep, SweepError, load_sweep, run_sweep
 
 #: The RK4 base of the sweep tests: a few ms a run, so 100-run sweeps overlap in time.
