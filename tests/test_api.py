@@ -147,9 +147,9 @@ def test_core_errors_arrive_as_config_errors_with_attributes(paper):
     with pytest.raises(dd.ConfigError) as info:
         _core.simulate(json.dumps(d))
     e = info.value
-    assert (e.key, e.value, e.problem) == ("spacecraft.mass_kg", "-1.0", "must be > 0")
-    assert e.allowed.startswith("a finite number > 0")
-    assert str(e) == f"spacecraft.mass_kg: -1.0 must be > 0; allowed: {e.allowed}"
+    assert (e.key, e.value, e.problem) == ("spacecraft.mass_kg", "-1.0", "must be >= 1e-06")
+    assert e.allowed.startswith("a finite number >= 1e-06")
+    assert str(e) == f"spacecraft.mass_kg: -1.0 must be >= 1e-06; allowed: {e.allowed}"
     d = json.loads(paper.to_json())
     d["antenna"]["ring_radius_m"] = 0.1
     with pytest.raises(dd.ConfigError) as info:
@@ -257,8 +257,13 @@ def test_existing_output_is_refused_unless_forced(fast_result, tmp_path):
     with pytest.raises(OutputExistsError, match="not empty"):
         write_results(fast_result, out, figures=False)
     assert (out / "keep.txt").read_text() == "mine"
+    with pytest.raises(OutputExistsError, match="not a deploydyn result directory"):
+        write_results(fast_result, out, force=True, figures=False)
+    assert (out / "keep.txt").read_text() == "mine"
+    (out / "keep.txt").unlink()
+    write_results(fast_result, out, figures=False)
     write_results(fast_result, out, force=True, figures=False)
-    assert not (out / "keep.txt").exists() and (out / "summary.json").exists()
+    assert (out / "summary.json").exists()
     assert debris(tmp_path) == []
 
 

@@ -78,8 +78,9 @@ def test_python_schema_is_the_cores():
     assert [k["path"] for k in core] == [k.path for k in schema_list()]
     # every top-level key of the paper scenario is in the schema and the other way round
     paper = json.loads(_core.paper_scenario_json())
+    optional = {"output": {"target_krylov_deg"}}  # no default: absent unless given
     for table, keys in SCHEMA.items():
-        assert set(keys) == set(paper[table]), table
+        assert set(keys) - optional.get(table, set()) == set(paper[table]), table
     assert {"name", "kind", "law.shape", "angle_deg", "length_m"} <= set(BODY_SCHEMA)
 
 

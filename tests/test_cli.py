@@ -127,7 +127,7 @@ def test_rigid_scenario_file_runs(tmp_path):
 # run: bad input -> one line, exit 2, nothing written
 # ---------------------------------------------------------------------------------------------
 BAD_RUNS = [
-    (["--set", "spacecraft.mass_kg=-1"], ["spacecraft.mass_kg", "-1", "allowed: a finite number > 0"]),
+    (["--set", "spacecraft.mass_kg=-1"], ["spacecraft.mass_kg", "-1", "allowed: a finite number >= 1e-06"]),
     (["--set", "spacecraft.mas_kg=55"], ["spacecraft.mas_kg", "did you mean 'mass_kg'?"]),
     (["--set", "antena.ring_radius_m=3"], ["antena", "did you mean 'antenna'?"]),
     (["--set", "simulation.step_s=0"], ["simulation.step_s", "0", "> 0"]),
@@ -184,6 +184,11 @@ def test_existing_output_is_refused_unless_force(tmp_path):
     (out / "notes.txt").write_text("keep me")
     assert_usage_error(run_cli("run", "--out", str(out), *_sets(FAST)), "not empty", "--force")
     assert (out / "notes.txt").read_text() == "keep me"
+    # --force replaces only a deploydyn result (or an empty directory), never other files
+    assert_usage_error(run_cli("run", "--out", str(out), "--force", *_sets(FAST)), "not a deploydyn result directory")
+    assert (out / "notes.txt").read_text() == "keep me"
+    (out / "notes.txt").unlink()
+    assert run_cli("run", "--out", str(out), "--quiet", "--no-figures", *_sets(FAST)).returncode == 0
     proc = run_cli("run", "--out", str(out), "--force", "--quiet", "--no-figures", "--no-aem", "--no-report", *_sets(FAST))
     assert proc.returncode == 0, proc.stderr
     assert sorted(p.name for p in out.iterdir()) == ["summary.json", "timeseries.csv"]

@@ -100,8 +100,9 @@ def test_schema_and_core_know_the_same_keys(paper):
     """The Python schema and the Rust ScenarioSpec must not drift apart."""
     core = json.loads(_core.paper_scenario_json())
     assert set(core) == set(SCHEMA)
+    optional = {"output": {"target_krylov_deg"}}  # keys without a default (absent unless given)
     for table, keys in SCHEMA.items():
-        assert set(core[table]) == set(keys), table
+        assert set(core[table]) == set(keys) - optional.get(table, set()), table
     assert set(paper.to_dict()) == set(SCHEMA) | {"bodies"}
 
 
@@ -190,8 +191,8 @@ def test_set_values_parse_as_toml_or_bare_strings(text, value):
 # ---------------------------------------------------------------------------------------------
 BAD = [
     # (changes, key in message, value text in message, text of the allowed part)
-    ({"spacecraft.mass_kg": -1.0}, "spacecraft.mass_kg", "-1.0", "> 0"),
-    ({"spacecraft.mass_kg": 0}, "spacecraft.mass_kg", "0", "> 0"),
+    ({"spacecraft.mass_kg": -1.0}, "spacecraft.mass_kg", "-1.0", ">= 1e-06"),
+    ({"spacecraft.mass_kg": 0}, "spacecraft.mass_kg", "0", ">= 1e-06"),
     ({"spacecraft.mass_kg": "heavy"}, "spacecraft.mass_kg", "'heavy'", "number"),
     ({"spacecraft.mass_kg": True}, "spacecraft.mass_kg", "True", "number"),
     ({"spacecraft.mass_kg": math.inf}, "spacecraft.mass_kg", "inf", "finite"),

@@ -2,10 +2,6 @@
 without rows (3), absurd inputs of `run`, `plot`, `report` and `load_results` (5), and the
 smaller ones (10): debris of killed runs, over-long --out names, --force on foreign
 directories, inconsistent result files.
-
-Tests marked ``needs_lead`` depend on a change in a file this work does not own (cli.py,
-config.py, __main__.py; the exact change is in the issue-14 notes); they are strict xfails, so
-they start failing (XPASS) the moment the change lands and the marker has to go.
 """
 
 from __future__ import annotations
@@ -33,10 +29,6 @@ from deploydyn.io import (
     write_results,
 )
 from deploydyn.results import Result
-
-
-def needs_lead(reason: str):
-    return pytest.mark.xfail(strict=True, reason=f"needs the issue-14 change in {reason}")
 
 
 def _sets(changes: dict) -> list[str]:
@@ -220,12 +212,10 @@ def test_signals_at_random_moments_of_run_force_leave_old_or_new_and_no_debris(t
     assert seen["old"] + seen["new"] == SWAP_TRIALS
 
 
-@needs_lead("cli.py (the interrupt message says which result is in DIR; no signal lost in a callback)")
 def test_signals_at_random_moments_of_run_force_are_reported_right(tmp_path: Path) -> None:
     _signal_during_force_runs(tmp_path, check_message=True)
 
 
-@needs_lead("cli.py (the interrupt message says which result is in DIR)")
 def test_the_interrupt_message_says_which_result_is_in_dir(tmp_path: Path, result_a, result_b, monkeypatch) -> None:
     # deterministic: the signal lands between the two renames of the swap
     parent = tmp_path / "p"
@@ -307,7 +297,6 @@ def test_a_failed_run_without_rows_writes_its_summary_and_no_aem_or_figures(tmp_
     assert skipped_outputs(res) == ["attitude.aem", "figures", "report.html"]
 
 
-@needs_lead("cli.py (_cmd_report/_cmd_plot call io.require_rows)")
 def test_report_and_plot_on_a_result_without_rows_are_one_line(tmp_path: Path) -> None:
     out = tmp_path / "z"
     write_results(_zero_row_failure(dd.Scenario.paper().with_changes(FAST)), out)
@@ -327,7 +316,6 @@ def test_a_401_digit_integer_is_one_line_exit_2(tmp_path: Path) -> None:
     assert not (tmp_path / "o").exists()
 
 
-@needs_lead("config.py (Scenario.from_toml: size cap and nesting depth) and keypath.parse_set_value")
 def test_deep_nesting_and_endless_files_are_one_line_exit_2(tmp_path: Path) -> None:
     (tmp_path / "deep.toml").write_text("x = " + "[" * 100_000 + "]" * 100_000 + "\n")
     (tmp_path / "dotted.toml").write_text("a" + ".a" * 5000 + " = 1\n")
@@ -468,7 +456,6 @@ def test_a_scenario_cannot_be_changed_through_its_state() -> None:
     assert pickle.loads(pickle.dumps(sc)) == sc
 
 
-@needs_lead("__init__.py (lazy imports), __main__.py and cli.py (KeyboardInterrupt before the handlers)")
 def test_ctrl_c_right_at_start_prints_one_line_not_a_traceback(tmp_path: Path) -> None:
     for delay in (0.03, 0.05, 0.08, 0.11, 0.15, 0.2):
         p = subprocess.Popen(

@@ -47,7 +47,7 @@ CHEAP = {
     "simulation.atol": st.floats(1e-15, 1e-3),
 }
 
-_BOUND = re.compile(r"(>=|<=|>|<) (-?[0-9.e+]+)")
+_BOUND = re.compile(r"(>=|<=|>|<) (-?[0-9.]+(?:e[+-]?[0-9]+)?)")
 
 
 def _bounds(key) -> tuple[float, float]:
@@ -205,8 +205,6 @@ def test_the_0_1_crashers_are_refused_by_validation(key: str, value: str) -> Non
     assert msg.startswith(key) and "; allowed:" in msg and "\n" not in msg
 
 
-@pytest.mark.xfail(strict=True, reason="needs the issue-14 change in the core: a lower bound for masses "
-                   "(spacecraft.mass_kg 1e-300 or 5e-324 passes validation; the report overflows or is NaN)")
 @pytest.mark.parametrize("mass", [1e-100, 1e-300, 5e-324])
 def test_a_subnormal_mass_is_refused_or_written(tmp_path: Path, mass: float) -> None:
     try:

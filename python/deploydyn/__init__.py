@@ -12,14 +12,53 @@ its validation (:class:`Scenario`, :class:`ConfigError`), the API (:func:`simula
 
 from __future__ import annotations
 
-from ._version import __version__
-from .api import simulate, simulate_batch
-from .config import ConfigError, Scenario
-from .design import DesignResult, design
-from .errors import DeploydynWarning, SimulationError
-from .io import ResultsError, load_results
-from .results import COLUMNS, Result
-from .sweeps import load_sweep
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ._version import __version__
+    from .api import simulate, simulate_batch
+    from .config import ConfigError, Scenario
+    from .design import DesignResult, design
+    from .errors import DeploydynWarning, SimulationError
+    from .io import ResultsError, load_results
+    from .results import COLUMNS, Result
+    from .sweeps import load_sweep
+
+#: Name -> submodule. Imported on first use (PEP 562), so that ``python -m deploydyn`` and the
+#: console script reach ``cli.main`` (which installs the signal handlers) before numpy and the
+#: core are loaded: a Ctrl-C in the first 0.15 s is then one line, not a traceback.
+_LAZY = {
+    "__version__": "_version",
+    "simulate": "api",
+    "simulate_batch": "api",
+    "ConfigError": "config",
+    "Scenario": "config",
+    "DesignResult": "design",
+    "design": "design",
+    "DeploydynWarning": "errors",
+    "SimulationError": "errors",
+    "ResultsError": "io",
+    "load_results": "io",
+    "COLUMNS": "results",
+    "Result": "results",
+    "load_sweep": "sweeps",
+}
+
+
+def __getattr__(name: str):
+    mod = _LAZY.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'deploydyn' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f".{mod}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "COLUMNS",

@@ -172,6 +172,14 @@ def simulate_batch(
     threads = 0 if threads is None else int(threads)  # 0: the core uses every core
     if threads < 0:
         raise ValueError(f"threads: {threads!r} must be >= 0 (0 or None: all cores)")
+    cpus = os.cpu_count() or 1
+    if threads > cpus:
+        warnings.warn(
+            f"simulate_batch: threads={threads} is more than the {cpus} CPUs; using {cpus}",
+            DeploydynWarning,
+            stacklevel=2,
+        )
+        threads = cpus
     prepared: list[tuple[Scenario | None, int | None, str | None]] = []
     specs: list[str] = []
     for item in scenarios:

@@ -33,6 +33,13 @@ class _Interrupted(BaseException):
         self.signum = signum
 
 
+#: Signals the handler saw during this main() (Python swallows an exception raised in a weakref
+#: callback or a __del__: main() then acts on the signal when the command returns).
+_SEEN: list[int] = []
+#: The result directory once write_results has put it in place (the interrupt message says so).
+_WRITTEN: list[Any] = []
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors: ``deploydyn: error: <message>``, exit 2."""
 
@@ -172,6 +179,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         report=report,
         wall_s=res.summary["wall_s"],
     )
+    _WRITTEN.append(target)
     if args.json:
         sys.stdout.write(summary_json(res))
     elif not args.quiet:
@@ -182,7 +190,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
         t_fail = res.summary.get("t_fail_s")
         known = isinstance(t_fail, (int, float)) and math.isfinite(t_fail)
         when = f" at t = {t_fail:g} s" if known and "at t =" not in str(res.message) else ""
-        _err(f"the run failed{when}: {res.message}; the rows computed so far are in {target}")
+        if len(res) == 0:
+            _err(
+                f"the run failed{when}: {res.message}; no row was computed: {target} holds summary.json "
+                "(status failed) and a header-only timeseries.csv, no AEM, figures or report"
+            )
+        else:
+            _err(f"the run failed{when}: {res.message}; the rows computed so far are in {target}")
         return EXIT_FAILED
     if res.status == "inaccurate":
         sys.stderr.write(f"deploydyn: warning: {res.message}\n")
@@ -243,7 +257,10 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
     need("matplotlib", "plot")
 
+    from .io import require_rows
+
     res = load_results(args.directory)
+    require_rows(res, args.directory, "draw")
     paths = write_figures(res, args.directory, fmt=args.format)
     if not args.quiet:
         for p in paths:
@@ -260,7 +277,10 @@ def _cmd_report(args: argparse.Namespace) -> int:
     from ._extras import need
 
     need("plotly", "report")
+    from .io import require_rows
+
     res = load_results(args.directory)
+    require_rows(res, args.directory, "report")
     written = [Path(args.directory) / REPORT_NAME]
     write_report(res, written[0])
     if not args.no_aem:
@@ -276,18 +296,54 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 def _install_handlers() -> dict[int, Any]:
     def handler(signum: int, frame: Any) -> None:
+        _SEEN.append(signum)
         raise _Interrupted(signum)
 
     old: dict[int, Any] = {}
     if threading.current_thread() is not threading.main_thread():
         return old
-    for s in (signal.SIGINT, signal.SIGTERM):
+    for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         old[s] = signal.signal(s, handler)
     return old
 
 
+def _interrupted(signum: int, out: Any, result_dir: Any) -> int:
+    """Print the one line of an interrupted command; return its exit code."""
+    name = signal.Signals(signum).name
+    if result_dir is not None:
+        tail = f"; the new result is complete in {result_dir}"
+    elif out:
+        tail = f"; nothing written to {out}"
+    else:
+        tail = ""
+    sys.stderr.write(f"deploydyn: interrupted by {name}{tail}\n")
+    sys.stderr.flush()
+    return 128 + signum
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``deploydyn`` command; returns the exit code."""
+    _SEEN.clear()
+    _WRITTEN.clear()
+    old_hook = sys.unraisablehook
+
+    def quiet(u: Any) -> None:  # our _Interrupted inside a callback: acted on below, not printed
+        if not isinstance(u.exc_value, _Interrupted):
+            old_hook(u)
+
+    sys.unraisablehook = quiet
+    try:
+        code = _main(argv)
+        if _SEEN and code < 128:  # a signal whose exception Python swallowed
+            return _interrupted(_SEEN[0], None, _WRITTEN[0] if _WRITTEN else None)
+        return code
+    except KeyboardInterrupt:  # before the handlers were installed
+        return _interrupted(signal.SIGINT, None, None)
+    finally:
+        sys.unraisablehook = old_hook
+
+
+def _main(argv: Sequence[str] | None = None) -> int:
     from .config import ConfigError
     from .errors import MissingExtraError
     from .io import OutputExistsError, ResultsError
@@ -327,12 +383,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             _err(f"{e.filename or ''}: {e.strerror or e}" if e.filename else str(e))
             return EXIT_FAILED
     except _Interrupted as e:
-        name = signal.Signals(e.signum).name
+        _SEEN.clear()
         out = getattr(locals().get("args"), "out", None)
-        tail = f"; nothing written to {out}" if out else ""
-        sys.stderr.write(f"deploydyn: interrupted by {name}{tail}\n")
-        sys.stderr.flush()
-        code = 128 + e.signum
+        written = getattr(e, "result_dir", None) or (_WRITTEN[0] if _WRITTEN else None)
+        code = _interrupted(e.signum, out, written)
         if any(t.name == "deploydyn-engine" and t.is_alive() for t in threading.enumerate()):
             sys.stdout.flush()
             os._exit(code)  # the engine thread is still inside the core: do not wait for it

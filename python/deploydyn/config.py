@@ -48,6 +48,29 @@ __all__ = [
     "schema_list",
 ]
 
+#: Largest scenario file read (16 MiB) and its deepest nesting of tables and arrays.
+MAX_FILE_BYTES = 16 * 1024 * 1024
+MAX_DEPTH = 32
+
+
+def _depth(data: Any) -> int:
+    """Nesting depth of tables and arrays, without recursion (stops past MAX_DEPTH)."""
+    deepest, stack = 0, [(data, 1)]
+    while stack:
+        v, d = stack.pop()
+        if isinstance(v, Mapping):
+            items = list(v.values())
+        elif isinstance(v, list):
+            items = v
+        else:
+            continue
+        deepest = max(deepest, d)
+        if deepest > MAX_DEPTH:
+            return deepest
+        stack.extend((x, d + 1) for x in items)
+    return deepest
+
+
 #: Default limit on the number of output rows of one run (``--max-rows`` / ``max_rows=``).
 DEFAULT_MAX_ROWS: int = int(_core.DEFAULT_MAX_ROWS)
 
@@ -93,7 +116,7 @@ class Key:
             return "true \\| false"
         if self.kind == "name":
             return "[A-Za-z0-9_]+"
-        return "string"
+        return "string" + (f"; {self.extra}" if self.extra else "")
 
 
 def _range_text(k: Mapping[str, Any]) -> str:
@@ -508,9 +531,20 @@ class Scenario:
     @classmethod
     def from_toml(cls, path: str | os.PathLike[str]) -> Scenario:
         p = os.fspath(path)
+        import stat
+
         try:
+            if not stat.S_ISREG(os.stat(p).st_mode) and not os.path.isdir(p):
+                raise ConfigError(p, message=f"{p}: is not a regular file; allowed: a scenario TOML file")
             with open(p, "rb") as fh:
-                data = tomllib.load(fh)
+                raw = fh.read(MAX_FILE_BYTES + 1)
+            if len(raw) > MAX_FILE_BYTES:
+                raise ConfigError(
+                    p, message=f"{p}: is larger than {MAX_FILE_BYTES} bytes; allowed: a scenario file of at most 16 MiB"
+                )
+            data = tomllib.loads(raw.decode("utf-8"))
+        except RecursionError:
+            data = None
         except FileNotFoundError:
             raise ConfigError(p, message=f"{p}: scenario file not found") from None
         except IsADirectoryError:
@@ -518,7 +552,13 @@ class Scenario:
         except OSError as e:
             raise ConfigError(p, message=f"{p}: cannot read ({e.strerror or e})") from None
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-            raise ConfigError(p, message=f"{p}: invalid TOML ({e})") from None
+            raise ConfigError(p, message=f"{p}: invalid TOML ({e}); allowed: a scenario TOML file") from None
+        if data is None or _depth(data) > MAX_DEPTH:
+            raise ConfigError(
+                p,
+                message=f"{p}: nests tables or arrays deeper than {MAX_DEPTH} levels; allowed: at most "
+                f"{MAX_DEPTH} levels (a scenario needs 4)",
+            )
         return cls.from_dict(data, base_dir=os.path.dirname(os.path.abspath(p)))
 
     @classmethod

@@ -525,7 +525,9 @@ def _run_nsga2(spec: DesignSpec, combo: Combo, ev: _Evaluator, budget: int) -> N
     minimize(_P(), NSGA2(pop_size=pop), ("n_eval", budget), seed=spec.seed + combo.index, verbose=False)
 
 
-_METHODS = {"cmaes": _run_cmaes, "de": _run_de, "nelder-mead": _run_nelder_mead, "nsga2": _run_nsga2}
+_METHODS: dict[str, Callable[[DesignSpec, Combo, _Evaluator, int], None]] = {
+    "cmaes": _run_cmaes, "de": _run_de, "nelder-mead": _run_nelder_mead, "nsga2": _run_nsga2,
+}  # fmt: skip
 
 
 # --------------------------------------------------------------------------------------------

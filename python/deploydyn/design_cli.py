@@ -121,8 +121,8 @@ def run(args: argparse.Namespace) -> int:
             return EXIT_FAILED
         raise
     finally:
-        for sig, h in old.items():
-            signal.signal(sig, h)
+        for signum, h in old.items():
+            signal.signal(signum, h)
     if not args.quiet:
         print(f"design: {res.message}; {res.evaluations} evaluations ({res.simulations} simulated now, "
               f"{res.runs} runs) in {res.wall_s:.1f} s on {res.runner}")

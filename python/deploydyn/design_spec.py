@@ -576,7 +576,7 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
         path=path, text=text, sha256=sha, base=base, base_label=label, free=tuple(free),
         objectives=tuple(objectives), constraints=tuple(constraints), robust=robust, method=method,
         budget=budget, seed=seed, popsize=popsize, sigma0=float(sigma0),
-        target_krylov_deg=None if target is None else tuple(float(x) for x in target), at=at,
+        target_krylov_deg=None if target is None else (float(target[0]), float(target[1]), float(target[2])), at=at,
     )
     spec._combos.extend(_build_combos(spec, base_d))
     return spec

@@ -294,10 +294,34 @@ def leaf_paths(d: Mapping[str, Any]) -> Iterator[str]:
 # --------------------------------------------------------------------------------------------
 def parse_set_value(text: str) -> Any:
     """Parse the value of ``--set key=value``: a TOML value, else the bare text as a string."""
+    if len(text) > 1_000_000 or _nesting(text) > 32:
+        raise ConfigError(
+            "--set",
+            message=f"--set value {text[:40]!r}...: nests arrays or tables deeper than 32 levels or is "
+            "longer than 1000000 characters; allowed: a TOML value (number, string, array, inline table)",
+        )
     try:
         return tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
         return text
+
+
+def _nesting(text: str) -> int:
+    """Deepest run of ``[``/``{`` not closed (outside quotes), counted without recursion."""
+    depth = deepest = 0
+    quote = ""
+    for ch in text:
+        if quote:
+            if ch == quote:
+                quote = ""
+        elif ch in "\"'":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth -= 1
+    return deepest
 
 
 def parse_assignment(item: str) -> tuple[str, Any]:

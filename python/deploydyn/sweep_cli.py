@@ -78,8 +78,8 @@ def add_subcommands(subparsers: Any) -> None:
     s.set_defaults(sweep_func=_cmd_sweep)
 
     e = subparsers.add_parser("sweep-export", help="write a sweep ledger as CSV or Parquet")
-    e.add_argument("directory", metavar="DIR")
-    e.add_argument("--format", required=True, choices=("csv", "parquet"))
+    e.add_argument("directory", metavar="DIR", help="a sweep output directory (its sweep.sqlite ledger)")
+    e.add_argument("--format", required=True, choices=("csv", "parquet"), help="file format of the exported table")
     e.add_argument(
         "--output", default=None, metavar="PATH", help="output file (default DIR/sweep.csv|.parquet)"
     )
@@ -91,7 +91,7 @@ def add_subcommands(subparsers: Any) -> None:
         description="--x KEY --y METRIC: scatter coloured by status (or by --z METRIC). With --x and --y "
         "both grid keys of a grid sweep: a heatmap of --z METRIC over the grid.",
     )
-    p.add_argument("directory", metavar="DIR")
+    p.add_argument("directory", metavar="DIR", help="a sweep output directory (its sweep.sqlite ledger)")
     p.add_argument("--x", required=True, metavar="KEY", help="x axis: a varied key (or any column)")
     p.add_argument(
         "--y", required=True, metavar="METRIC", help="y axis: a metric (or a second grid key for a heatmap)"

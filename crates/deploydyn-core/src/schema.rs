@@ -155,7 +155,9 @@ impl KeyDoc {
                 "3 principal moments > 0 satisfying the triangle inequalities, or a symmetric positive-definite 3x3 nested list{unit}"
             ),
             KeyType::Enum => self.choices.iter().map(|c| format!("\"{c}\"")).collect::<Vec<_>>().join(" | "),
-            KeyType::Epoch => "an ISO 8601 date-time string, e.g. \"2026-01-01T00:00:00\"".into(),
+            KeyType::Epoch => {
+                "an ISO 8601 UTC date-time from 1957 to 2500, e.g. \"2026-01-01T00:00:00\" (no offset, Z or +00:00)".into()
+            }
             KeyType::Bool => "true | false".into(),
             KeyType::Name => "a name of letters, digits and _ (1 to 64 characters)".into(),
             KeyType::Path => "a path to a CSV file".into(),
@@ -288,15 +290,20 @@ pub const AXES: &[&str] = &["+x", "-x", "+y", "-y", "+z", "-z"];
 /// Largest mass, length and inertia accepted anywhere (physically absurd beyond; keeps every
 /// product of them finite in double precision).
 pub const MAX_MASS_KG: f64 = 1e9;
+/// Smallest mass [kg] of the carrier or a rigid body (a microgram: below it the aggregation
+/// about C and every writer still work, but nothing of that size deploys anything).
+pub const MIN_MASS_KG: f64 = 1e-6;
 /// Largest length [m] of any position or size.
 pub const MAX_LENGTH_M: f64 = 1e5;
 
 /// Every key of the scenario contract, in the order of `config show`.
 pub const KEYS: &[KeyDoc] = &[
-    k("spacecraft.mass_kg", Float, "kg", "carrier mass (bus + drum, without tape)").gt(0.0).le(MAX_MASS_KG),
+    k("spacecraft.mass_kg", Float, "kg", "carrier mass (bus + drum, without tape)").ge(MIN_MASS_KG).le(MAX_MASS_KG),
     k("spacecraft.inertia_kgm2", Inertia, "kg m^2", "carrier inertia about C1: principal moments or a 3x3 tensor"),
-    k("spacecraft.name", Str, "", "object name written to outputs"),
-    k("spacecraft.id", Str, "", "object identifier written to outputs"),
+    k("spacecraft.name", Str, "", "object name written to outputs (CCSDS OBJECT_NAME)")
+        .extra("non-empty printable ASCII"),
+    k("spacecraft.id", Str, "", "object identifier written to outputs (CCSDS OBJECT_ID)")
+        .extra("non-empty printable ASCII"),
     k("antenna.tape_linear_density_kg_m", Float, "kg/m", "tape mass per length").gt(0.0).le(1e3),
     k("antenna.tape_thickness_m", Float, "m", "tape thickness").gt(0.0).extra("< antenna.drum_core_radius_m"),
     k("antenna.tape_width_m", Float, "m", "tape width (drum length)").gt(0.0).le(MAX_LENGTH_M),
@@ -385,7 +392,7 @@ pub const KEYS: &[KeyDoc] = &[
         .req(),
     k("bodies.*.length_m", Float, "m", "deployed boom length").gt(0.0).le(MAX_LENGTH_M).kinds(BOOM).req(),
     k("bodies.*.tip_mass_kg", Float, "kg", "mass at the boom tip (default 0)").ge(0.0).le(MAX_MASS_KG).kinds(BOOM),
-    k("bodies.*.mass_kg", Float, "kg", "body mass").gt(0.0).le(MAX_MASS_KG).kinds(MASSIVE).req(),
+    k("bodies.*.mass_kg", Float, "kg", "body mass").ge(MIN_MASS_KG).le(MAX_MASS_KG).kinds(MASSIVE).req(),
     k("bodies.*.inertia_kgm2", Inertia, "kg m^2", "inertia about the body's own centre of mass, B axes, stowed pose")
         .kinds(RIGID)
         .req(),
@@ -503,7 +510,10 @@ mod tests {
     #[test]
     fn bounds_come_from_the_table() {
         let e = check("spacecraft.mass_kg", "spacecraft.mass_kg", -1.0).unwrap_err().to_string();
-        assert_eq!(e, "spacecraft.mass_kg: -1.0 must be > 0; allowed: a finite number > 0 and <= 1000000000 [kg]");
+        assert_eq!(
+            e,
+            "spacecraft.mass_kg: -1.0 must be >= 1e-06; allowed: a finite number >= 1e-06 and <= 1000000000 [kg]"
+        );
         assert!(check("orbit.inclination_deg", "orbit.inclination_deg", 181.0).is_err());
         let paths: std::collections::HashSet<_> = KEYS.iter().map(|k| k.path).collect();
         assert_eq!(paths.len(), KEYS.len(), "duplicate schema paths");
