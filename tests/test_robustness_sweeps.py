@@ -220,7 +220,8 @@ def test_unsupported_scheduler_addresses_are_one_line_exit_2_and_create_nothing(
 # --------------------------------------------------------------------------------------------
 def test_simulate_batch_with_absurd_threads_is_capped_and_quick(fast: dd.Scenario) -> None:
     t0 = time.monotonic()
-    out = dd.simulate_batch([fast] * 4, threads=10**5)
+    with pytest.warns(dd.DeploydynWarning, match="more than the"):
+        out = dd.simulate_batch([fast] * 4, threads=10**5)
     assert time.monotonic() - t0 < 10
     assert [s["status"] for s in out] == ["ok"] * 4
 

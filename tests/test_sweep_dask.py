@@ -99,7 +99,7 @@ def test_scheduler_option_uses_an_existing_cluster(tmp_path: Path) -> None:
     same_results(ledger_rows(tmp_path / "remote"), ledger_rows(tmp_path / "local"))
     for rid in (0, 23):
         a, b = load_timeseries(tmp_path / "remote", rid), load_timeseries(tmp_path / "local", rid)
-        assert list(a) == list(b) and len(a["t_s"]) == 7  # t = 0, 50, ..., 300
+        assert list(a) == list(b) and len(a["t_s"]) == 9  # t = 0, 50, ..., 400
         for c in a:
             np.testing.assert_array_equal(a[c], b[c])
 

@@ -30,8 +30,12 @@ from deploydyn.sweeps import (
 )
 
 #: Fast base for runs: the paper scenario with DOP853 at rtol 1e-8 (about a millisecond a run).
+#: t_end_s = 400 s: the issue's sweep varies the deployment duration up to 400 s, and every
+#: deployment must end within the run (a cut-off one is a warning).
 BASE_FAST = (
-    dd.Scenario.paper().with_changes({"simulation.method": "dop853", "simulation.rtol": 1e-8}).to_toml()
+    dd.Scenario.paper()
+    .with_changes({"simulation.method": "dop853", "simulation.rtol": 1e-8, "simulation.t_end_s": 400.0})
+    .to_toml()
 )
 #: A slower base (RK4, h = 10 ms, 300 s: a few ms a run) for the interruption tests.
 BASE_RK4 = dd.Scenario.paper().with_changes({"simulation.step_s": 0.01}).to_toml()
@@ -296,7 +300,7 @@ def test_every_generated_scenario_is_validated_before_anything_runs(tmp_path: Pa
     assert r.returncode == 2, r.stderr
     err = r.stderr.strip()
     assert len(err.splitlines()) == 1
-    assert "spacecraft.mass_kg" in err and "must be > 0" in err and "generated scenarios are invalid" in err
+    assert "spacecraft.mass_kg" in err and "must be >= 1e-06" in err and "generated scenarios are invalid" in err
     assert err.startswith("deploydyn: error: run ")
     assert r.stdout.startswith("sweep ")  # the plan came first
     assert not out.exists()  # nothing written
@@ -392,7 +396,7 @@ def test_changed_sweep_file_refused_unless_restart(tmp_path: Path) -> None:
     assert "existing ledger discarded (--restart)" in r.stdout
     assert list(load_sweep(out)["run_id"]) == list(range(10))
     # a changed base scenario is refused as well
-    (tmp_path / "base.toml").write_text(BASE_FAST.replace("[simulation]\n", "[simulation]\nt_end_s = 200.0\n", 1).replace("t_end_s = 300.0", "# was 300"))
+    (tmp_path / "base.toml").write_text(BASE_FAST.replace("[simulation]\n", "[simulation]\nt_end_s = 200.0\n", 1).replace("t_end_s = 400.0", "# was 400"))
     with pytest.raises(SweepError, match="base scenario"):
         run_sweep(p, out, quiet=True)
     # a foreign file named sweep.sqlite is not taken for a ledger
@@ -446,7 +450,7 @@ def test_timeseries_are_stored_decimated(tmp_path: Path) -> None:
     assert files == [f"run_{i}.npz" for i in range(4)]
     ts = load_timeseries(out, 2)
     assert list(ts) == list(dd.COLUMNS)
-    np.testing.assert_array_equal(ts["t_s"], np.arange(0.0, 300.0 + 1, 10.0))
+    np.testing.assert_array_equal(ts["t_s"], np.arange(0.0, 400.0 + 1, 10.0))
     sw = Sweep.from_file(p)
     full = dd.simulate(sw.scenario(sw.sample()[2]))
     rows = np.searchsorted(full.t, ts["t_s"])

@@ -670,7 +670,7 @@ def _check_metrics(spec: DesignSpec, summary: Mapping[str, Any]) -> None:
                     ) from None
 
 
-def _progress_printer(ev: _Evaluator, spec: DesignSpec, t0: float, quiet: bool) -> Callable[[], None]:
+def _progress_printer(ev: _Evaluator, spec: DesignSpec, t0: float, quiet: bool) -> Callable[..., None]:
     state = {"last": 0.0}
 
     def show(final: bool = False) -> None:

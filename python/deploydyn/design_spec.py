@@ -225,7 +225,7 @@ class Combo:
                 if not is_number(x):
                     u.append(0.5)
                 else:
-                    u.append(min(max((float(x) - f.lo) / (f.hi - f.lo), 0.0), 1.0))
+                    u.append(min(max((float(x) - f.lo) / (f.hi - f.lo), 0.0), 1.0))  # type: ignore[arg-type]
         return u
 
     def scenario_dict(self, values: Mapping[str, Any]) -> dict[str, Any]:

@@ -113,7 +113,8 @@ def _timeseries_npz(raw: Mapping[str, Any], every_s: float, columns: Sequence[st
         arr = arr[keep]
     index = {c: i for i, c in enumerate(names)}
     buf = io.BytesIO()
-    np.savez(buf, **{c: np.ascontiguousarray(arr[:, index[c]]) for c in columns if c in index})
+    arrays: dict[str, Any] = {c: np.ascontiguousarray(arr[:, index[c]]) for c in columns if c in index}
+    np.savez(buf, **arrays)
     return buf.getvalue()
 
 
@@ -244,7 +245,7 @@ class _Dask:
     ) -> None:
         self.threads = threads  # core threads per task (0: all cores of the worker's machine)
         self.retries = retries
-        self._cluster = None
+        self._cluster: Any = None
         self._own_client = client is None
         self.client = client
         if client is not None:
@@ -312,7 +313,7 @@ class _Dask:
             import dask
 
             timeout = dask.config.get("distributed.comm.timeouts.connect")
-            _probe(self._scheduler)
+            _probe(str(self._scheduler))
             try:
                 self.client = distributed.Client(self._scheduler, timeout=timeout)
             except (OSError, TimeoutError) as e:

@@ -217,12 +217,12 @@ def _signals_deferred() -> Iterator[_Deferred]:
         yield d  # only the main thread runs Python signal handlers: nothing to defer here
         return
     try:
-        for s in _DEFERRED:
-            d.saved[s] = signal.signal(s, d.record)
+        for sig in _DEFERRED:
+            d.saved[sig] = signal.signal(sig, d.record)
         yield d
     finally:
-        for s, h in d.saved.items():
-            signal.signal(s, h if h is not None else signal.SIG_DFL)
+        for num, h in d.saved.items():
+            signal.signal(num, h if h is not None else signal.SIG_DFL)
 
 
 def _pid_alive(pid: int) -> bool:

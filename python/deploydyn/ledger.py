@@ -246,7 +246,7 @@ def metrics_from_summary(summary: Mapping[str, Any]) -> tuple[Any, ...]:
     if omega is not None and len(omega) == 3:
         comps = [_finite(c) for c in omega]
         if all(c is not None for c in comps):
-            w_final = _finite(math.sqrt(sum(c * c for c in comps)))  # type: ignore[operator]
+            w_final = _finite(math.sqrt(sum(c * c for c in comps)))  # type: ignore[operator, misc]
     turn = list(summary.get("turn_deg") or ()) + [None, None, None]
     evals = summary.get("rhs_evals")
     status = str(summary.get("status") or "failed")

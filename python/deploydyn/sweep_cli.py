@@ -157,7 +157,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         name = signal.Signals(signum).name
         ledger = getattr(e, "ledger", None)
         if ledger is not None:
-            tail = f"; {e.in_ledger} of {e.planned} runs are in {ledger}; rerun the same command to resume"
+            tail = f"; {getattr(e, 'in_ledger', '?')} of {getattr(e, 'planned', '?')} runs are in {ledger}; rerun the same command to resume"
         else:
             tail = "; nothing written" if not isinstance(e, KeyboardInterrupt) else ""
         sys.stderr.write(f"deploydyn: sweep interrupted by {name}{tail}\n")
@@ -177,8 +177,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             os._exit(EXIT_FAILED)
         return EXIT_FAILED
     finally:
-        for sig, h in old.items():
-            signal.signal(sig, h)
+        for signum_, h in old.items():
+            signal.signal(signum_, h)
 
     counts = rep.status_counts
     total = sum(counts.values())

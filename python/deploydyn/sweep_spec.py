@@ -277,11 +277,11 @@ class Sweep:
                 continue
             out.append((rid, sc.to_json()))
         if first is not None:
-            rid, e = first
+            rid, err = first
             vals = ", ".join(f"{k} = {fmt_value(v)}" for k, v in zip(self.keys, samples[rid], strict=True))
             raise SweepError(
-                e.key,
-                message=f"run {rid} ({vals}): {e.message} [{bad} of {len(ids)} generated scenarios are "
+                err.key,
+                message=f"run {rid} ({vals}): {err.message} [{bad} of {len(ids)} generated scenarios are "
                 "invalid; narrow the distributions in [vary]]",
             )
         return out
@@ -559,7 +559,7 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
             )
         n_runs = count
     else:
-        n_runs = int(n)
+        n_runs = int(n)  # type: ignore[arg-type]  # checked above
 
     metrics = data.get("metrics", {})
     if not isinstance(metrics, Mapping):
