@@ -75,7 +75,7 @@ LEDGER_NAME = "sweep.sqlite"
 LOCK_NAME = ".sweep.lock"
 #: Folder of the decimated time series, ``run_<id>.npz`` each.
 TIMESERIES_DIR = "timeseries"
-SCHEMA_VERSION = "1"
+SCHEMA_VERSION = "2"  # 2: deployment, attitude-error and libration metrics
 
 #: Metric columns of ``runs``, in order, with their SQL type and meaning.
 METRIC_DOCS: dict[str, tuple[str, str]] = {
@@ -85,10 +85,17 @@ METRIC_DOCS: dict[str, tuple[str, str]] = {
     "final_omega_rad_s": ("REAL", "final |omega|, absolute angular rate of B [rad/s]"),
     "max_omega_rad_s": ("REAL", "max |omega| over the run [rad/s]"),
     "turn_y_deg": ("REAL", "total turn about y: final minus initial unwrapped pitch [deg]"),
-    "max_dKN_kgm2_s": ("REAL", "max |K_N(t) - K_N(0)|, angular-momentum drift [kg m^2/s]"),
-    "max_Kr_kgm2_s": ("REAL", "peak |K_r|, relative angular momentum of the antenna [kg m^2/s]"),
+    "max_dKN_kgm2_s": ("REAL", "max |K_N(t) - K_N(0) - impulse|, angular-momentum balance error [kg m^2/s]"),
+    "max_Kr_kgm2_s": ("REAL", "peak |K_r^C| of the moving parts [kg m^2/s]"),
     "engine_wall_s": ("REAL", "wall time of the integration in the core [s]"),
     "rhs_evals": ("INTEGER", "right-hand-side evaluations"),
+    "deployment_complete": ("INTEGER", "1 when every programme started and ended within the run"),
+    "final_attitude_error_deg": ("REAL", "angle between B and output.target_krylov_deg (when set) [deg]"),
+    "max_gg_torque_nm": ("REAL", "peak |gravity-gradient torque| (gravity gradient on) [N m]"),
+    "libration_max_zenith_deg": ("REAL", "largest zenith angle of output.zenith_axis over the last orbit [deg]"),
+    "libration_min_zenith_deg": ("REAL", "smallest zenith angle of output.zenith_axis over the last orbit [deg]"),
+    "libration_captured": ("INTEGER", "1 captured, -1 inverted, 0 tumbling (gravity gradient on)"),
+    "libration_state": ("TEXT", "captured | inverted | tumbling (gravity gradient on)"),
 }
 METRICS: tuple[str, ...] = tuple(METRIC_DOCS)
 STATUS_COLUMNS: tuple[str, ...] = ("status", "error")
@@ -248,6 +255,7 @@ def metrics_from_summary(summary: Mapping[str, Any]) -> tuple[Any, ...]:
         if all(c is not None for c in comps):
             w_final = _finite(math.sqrt(sum(c * c for c in comps)))  # type: ignore[operator, misc]
     turn = list(summary.get("turn_deg") or ()) + [None, None, None]
+    lib = summary.get("libration") if isinstance(summary.get("libration"), Mapping) else {}
     evals = summary.get("rhs_evals")
     status = str(summary.get("status") or "failed")
     message = summary.get("message")
@@ -267,6 +275,13 @@ def metrics_from_summary(summary: Mapping[str, Any]) -> tuple[Any, ...]:
         _finite(summary.get("max_Kr_kgm2_s")),
         _finite(summary.get("engine_wall_s")),
         int(evals) if isinstance(evals, int) and not isinstance(evals, bool) else None,
+        None if summary.get("deployment_complete") is None else int(bool(summary.get("deployment_complete"))),
+        _finite(summary.get("final_attitude_error_deg")),
+        _finite(summary.get("max_gg_torque_nm")),
+        _finite(lib.get("max_zenith_angle_deg")),
+        _finite(lib.get("min_zenith_angle_deg")),
+        {"captured": 1, "inverted": -1, "tumbling": 0}.get(str(lib.get("state"))) if lib else None,
+        str(lib["state"]) if lib.get("state") is not None else None,
         status,
         clean,
     )
