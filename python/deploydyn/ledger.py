@@ -54,6 +54,7 @@ __all__ = [
     "LOCK_NAME",
     "METRICS",
     "METRIC_DOCS",
+    "PLAN_DEFAULTS",
     "SCHEMA_VERSION",
     "TIMESERIES_DIR",
     "Ledger",
@@ -66,8 +67,10 @@ __all__ = [
     "load_sweep",
     "load_timeseries",
     "metrics_from_summary",
+    "plan_record",
     "quote_ident",
     "read_meta",
+    "read_runs",
 ]
 
 LEDGER_NAME = "sweep.sqlite"
@@ -99,6 +102,67 @@ METRIC_DOCS: dict[str, tuple[str, str]] = {
 }
 METRICS: tuple[str, ...] = tuple(METRIC_DOCS)
 STATUS_COLUMNS: tuple[str, ...] = ("status", "error")
+
+#: Defaults of the ``[sampling]`` keys that shape a sensitivity plan.
+PLAN_DEFAULTS: dict[str, Any] = {"seed": 0, "calc_second_order": True, "levels": 4}
+
+
+def plan_record(mode: str, sampling: Mapping[str, Any], names: Sequence[str]) -> dict[str, Any] | None:
+    """The ``sample_plan`` meta of a saltelli or morris sweep (None for other modes): what
+    regenerates its design (``deploydyn.sweep_spec.unit_design``) and the library that made it.
+
+    ``sampling``: the sweep file's ``[sampling]`` table (defaults :data:`PLAN_DEFAULTS`);
+    ``names``: the varied keys in plan order (one dimension each).
+    """
+    if mode not in ("saltelli", "morris"):
+        return None
+    import importlib.metadata
+
+    try:
+        salib = importlib.metadata.version("SALib")
+    except importlib.metadata.PackageNotFoundError:  # pragma: no cover - checked by the parser
+        salib = ""
+    get = {**PLAN_DEFAULTS, **dict(sampling)}
+    n, d = int(get["n"]), len(names)
+    rec: dict[str, Any] = {"mode": mode, "n": n, "dimensions": d, "names": list(names), "seed": int(get["seed"])}
+    if mode == "saltelli":
+        cso = bool(get["calc_second_order"])
+        rec.update(
+            analysis="sobol",
+            calc_second_order=cso,
+            n_runs=n * (2 * d + 2 if cso else d + 2),
+            sampler="SALib.sample.sobol.sample(scramble=True) in the unit cube, then each key's inverse CDF",
+        )
+    else:
+        lv = int(get["levels"])
+        rec.update(
+            analysis="morris",
+            levels=lv,
+            n_runs=n * (d + 1),
+            sampler="SALib.sample.morris.sample in the unit cube, level k at probability (k + 0.5) / levels, "
+            "then each key's inverse CDF",
+        )
+    rec["salib_version"] = salib
+    return rec
+
+
+def _with_plan(meta: Mapping[str, str]) -> dict[str, str]:
+    """``meta`` with its ``sample_plan`` (from its sweep file text and parameters) when the
+    mode has one and it is not given."""
+    out = {str(k): str(v) for k, v in meta.items()}
+    if "sample_plan" in out or out.get("mode") not in ("saltelli", "morris") or "sweep_file" not in out:
+        return out
+    import tomllib
+
+    try:
+        sampling = tomllib.loads(out["sweep_file"]).get("sampling") or {}
+        names = [p["key"] for p in json.loads(out.get("parameters", "[]"))]
+        rec = plan_record(out["mode"], sampling, names)
+    except (tomllib.TOMLDecodeError, ValueError, KeyError, TypeError):  # pragma: no cover - parsed before
+        return out
+    if rec is not None:
+        out["sample_plan"] = json.dumps(rec)
+    return out
 
 
 class LedgerError(ValueError):
@@ -255,7 +319,8 @@ def metrics_from_summary(summary: Mapping[str, Any]) -> tuple[Any, ...]:
         if all(c is not None for c in comps):
             w_final = _finite(math.sqrt(sum(c * c for c in comps)))  # type: ignore[operator, misc]
     turn = list(summary.get("turn_deg") or ()) + [None, None, None]
-    lib = summary.get("libration") if isinstance(summary.get("libration"), Mapping) else {}
+    lib_raw = summary.get("libration")
+    lib: Mapping[str, Any] = lib_raw if isinstance(lib_raw, Mapping) else {}
     evals = summary.get("rhs_evals")
     status = str(summary.get("status") or "failed")
     message = summary.get("message")
@@ -363,7 +428,7 @@ class Ledger:
                     con.execute(f"CREATE TABLE runs ({', '.join(coldefs)})")
                     con.executemany(
                         "INSERT INTO meta (key, value) VALUES (?, ?)",
-                        [("schema_version", SCHEMA_VERSION), *((str(k), str(v)) for k, v in meta.items())],
+                        [("schema_version", SCHEMA_VERSION), *_with_plan(meta).items()],
                     )
         except BaseException:
             if con is not None:
@@ -388,7 +453,18 @@ class Ledger:
             return cls(_connect(path), path, params)
 
     def close(self) -> None:
+        """Close the connection, leaving the ledger as one file: the WAL is checkpointed into
+        it and the journal mode switched back from WAL, so no ``sweep.sqlite-wal`` or ``-shm``
+        stays behind (and readers opened later, which are read-only, create none). When
+        another connection holds the file (a reader of the running sweep), the switch is left
+        to the last one: the file stays in WAL mode, which is just as valid."""
         try:
+            try:
+                self._con.execute("PRAGMA busy_timeout = 200")
+                self._con.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+                self._con.execute("PRAGMA journal_mode=DELETE")
+            except sqlite3.Error:
+                pass
             self._con.close()
         except sqlite3.Error:  # pragma: no cover
             pass
@@ -486,6 +562,14 @@ def _read_ledger(
         finally:
             con.close()
     return meta, names, rows, types
+
+
+def read_runs(
+    directory: str | os.PathLike[str],
+) -> tuple[dict[str, str], list[str], list[tuple[Any, ...]], dict[str, str]]:
+    """``(meta, column names, rows sorted by run_id, column -> SQL type)`` of a sweep ledger,
+    without pandas (:class:`SweepError` for a directory without a ledger)."""
+    return _read_ledger(directory)
 
 
 def load_sweep(directory: str | os.PathLike[str]) -> Any:
