@@ -1,4 +1,5 @@
-"""The results ledger of a sweep: ``DIR/sweep.sqlite`` (SQLite in WAL mode).
+"""The results ledger of a sweep: ``DIR/sweep.sqlite`` (SQLite in WAL mode; a finished sweep,
+and every reader of this module, leaves the one file without ``-wal``/``-shm`` beside it).
 
 Two tables:
 
@@ -11,7 +12,9 @@ Two tables:
 ``meta``
     ``key TEXT PRIMARY KEY, value TEXT``: the sweep file text and its SHA-256, the resolved base
     scenario (JSON), the deploydyn version, the sampling mode, the planned run count, the
-    parameters (JSON) and the time-series setting.
+    parameters (JSON) and the time-series setting; for a saltelli or morris sweep also
+    ``sample_plan`` (JSON, :func:`plan_record`), what ``deploydyn sweep-sensitivity`` needs to
+    regenerate the design.
 
 Rows are written with ``INSERT OR IGNORE`` (a chunk that Dask computed twice adds nothing) and
 committed once per chunk, so an interrupted sweep keeps every completed chunk and a rerun skips
@@ -359,6 +362,24 @@ def _connect(path: Path) -> sqlite3.Connection:
     return con
 
 
+def _reader(path: Path) -> sqlite3.Connection:
+    """A connection that only reads the ledger. It is opened read-write (``query_only``) when
+    the file allows it, so that, being the last connection to close, it removes the
+    ``-wal``/``-shm`` files that opening a WAL database creates; a read-only file is opened
+    read-only (those files may then stay)."""
+    uri = Path(path).absolute().as_uri()
+    try:
+        con = sqlite3.connect(f"{uri}?mode=rw", uri=True, timeout=30.0)
+    except sqlite3.Error:
+        return sqlite3.connect(f"{uri}?mode=ro", uri=True, timeout=30.0)
+    try:
+        con.execute("PRAGMA query_only = 1")
+    except sqlite3.Error:
+        con.close()
+        return sqlite3.connect(f"{uri}?mode=ro", uri=True, timeout=30.0)
+    return con
+
+
 def read_meta(directory: str | os.PathLike[str]) -> dict[str, str] | None:
     """The ``meta`` table of ``DIR/sweep.sqlite``; None when there is no ledger file.
 
@@ -370,7 +391,7 @@ def read_meta(directory: str | os.PathLike[str]) -> dict[str, str] | None:
     if not path.is_file():
         raise LedgerError(f"{path}: is not a file; allowed: a sweep ledger written by deploydyn sweep")
     try:
-        con = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=30.0)
+        con = _reader(path)
         try:
             rows = con.execute("SELECT key, value FROM meta").fetchall()
             con.execute("SELECT run_id, status FROM runs LIMIT 0")
@@ -462,7 +483,6 @@ class Ledger:
             try:
                 self._con.execute("PRAGMA busy_timeout = 200")
                 self._con.execute("PRAGMA wal_checkpoint(TRUNCATE)")
-                self._con.execute("PRAGMA journal_mode=DELETE")
             except sqlite3.Error:
                 pass
             self._con.close()
@@ -528,7 +548,7 @@ def status_counts_on_disk(directory: str | os.PathLike[str]) -> dict[str, int]:
     if not path.is_file():
         raise LedgerIOError(f"{path}: has disappeared during the sweep")
     with io_faults(path, "read the ledger"):
-        con = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=30.0)
+        con = _reader(path)
         try:
             rows = con.execute("SELECT status, COUNT(*) FROM runs GROUP BY status").fetchall()
         finally:
@@ -553,7 +573,7 @@ def _read_ledger(
             message=f"{d}: no sweep ledger ({LEDGER_NAME}) here; allowed: a directory written by deploydyn sweep",
         )
     with io_faults(ledger_path(d), "read the ledger"):
-        con = sqlite3.connect(f"file:{ledger_path(d)}?mode=ro", uri=True, timeout=30.0)
+        con = _reader(ledger_path(d))
         try:
             cur = con.execute("SELECT * FROM runs ORDER BY run_id")
             names = [c[0] for c in cur.description]
