@@ -135,13 +135,57 @@ pub struct TorqueSpec {
     pub gravity_gradient: bool,
 }
 
+/// A body axis, signed (`output.zenith_axis`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub enum BodyAxis {
+    #[serde(rename = "+x")]
+    PlusX,
+    #[serde(rename = "-x")]
+    MinusX,
+    #[serde(rename = "+y")]
+    PlusY,
+    #[serde(rename = "-y")]
+    MinusY,
+    #[default]
+    #[serde(rename = "+z")]
+    PlusZ,
+    #[serde(rename = "-z")]
+    MinusZ,
+}
+
+impl BodyAxis {
+    /// The unit vector in B.
+    pub fn unit_b(self) -> Vector3<f64> {
+        match self {
+            BodyAxis::PlusX => Vector3::x(),
+            BodyAxis::MinusX => -Vector3::x(),
+            BodyAxis::PlusY => Vector3::y(),
+            BodyAxis::MinusY => -Vector3::y(),
+            BodyAxis::PlusZ => Vector3::z(),
+            BodyAxis::MinusZ => -Vector3::z(),
+        }
+    }
+}
+
+/// When the attitude error against `output.target_krylov_deg` is taken.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TargetAt {
+    /// The last output row.
+    #[default]
+    TEnd,
+    /// The first output row at or after the end of every programme.
+    DeploymentEnd,
+}
+
 /// `[output]`: what the run reports besides the time series.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputSpec {
     /// Body axis whose angle to the local zenith is reported (`"+z"` by default).
-    #[serde(default = "default_axis")]
-    pub zenith_axis: String,
+    #[serde(default)]
+    pub zenith_axis: BodyAxis,
     /// Zenith angle [deg] below which the last orbit counts as captured.
     #[serde(default = "default_capture")]
     pub capture_deg: f64,
@@ -149,30 +193,22 @@ pub struct OutputSpec {
     /// `final_attitude_error_deg`, the rotation angle between B and it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_krylov_deg: Option<[f64; 3]>,
-    /// When the attitude error is taken: `"t_end"` (the last row) or `"deployment_end"` (the
-    /// first output row at or after the end of every programme).
-    #[serde(default = "default_target_at")]
-    pub target_at: String,
+    /// When the attitude error is taken.
+    #[serde(default)]
+    pub target_at: TargetAt,
 }
 
 impl Default for OutputSpec {
     fn default() -> Self {
         OutputSpec {
-            zenith_axis: default_axis(),
+            zenith_axis: BodyAxis::default(),
             capture_deg: default_capture(),
             target_krylov_deg: None,
-            target_at: default_target_at(),
+            target_at: TargetAt::default(),
         }
     }
 }
 
-fn default_target_at() -> String {
-    "t_end".into()
-}
-
-fn default_axis() -> String {
-    "+z".into()
-}
 fn default_capture() -> f64 {
     30.0
 }
@@ -460,26 +496,7 @@ impl ScenarioSpec {
 
     /// The body axis of `output.zenith_axis` as a unit vector in B.
     pub fn zenith_axis_b(&self) -> Result<Vector3<f64>, CoreError> {
-        let a = self.output.zenith_axis.as_str();
-        let (sign, axis) = match a.as_bytes() {
-            [b'+', c] => (1.0, *c),
-            [b'-', c] => (-1.0, *c),
-            _ => (0.0, b'?'),
-        };
-        let v = match axis {
-            b'x' => Vector3::x(),
-            b'y' => Vector3::y(),
-            b'z' => Vector3::z(),
-            _ => {
-                return Err(CoreError::config(
-                    "output.zenith_axis",
-                    schema::fmt_str(a),
-                    "is not a known choice",
-                    schema::allowed("output.zenith_axis"),
-                ))
-            }
-        };
-        Ok(v * sign)
+        Ok(self.output.zenith_axis.unit_b())
     }
 
     /// The ring of the `[antenna]` shorthand, if any (built and checked).
@@ -586,14 +603,6 @@ impl ScenarioSpec {
         chk("output.capture_deg", self.output.capture_deg)?;
         if let Some(t) = &self.output.target_krylov_deg {
             vec_finite("output.target_krylov_deg", t)?;
-        }
-        if !matches!(self.output.target_at.as_str(), "t_end" | "deployment_end") {
-            return Err(CoreError::config(
-                "output.target_at",
-                schema::fmt_str(&self.output.target_at),
-                "is not a known choice",
-                schema::allowed("output.target_at"),
-            ));
         }
         let s = &self.simulation;
         chk("simulation.t_end_s", s.t_end_s)?;

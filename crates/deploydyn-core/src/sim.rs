@@ -631,7 +631,11 @@ pub fn run_with(
         max_dj: 0.0,
         jacobi_rows: 0,
         zenith: vec![],
-        error_at_s: if spec.output.target_at == "deployment_end" { static_after.max(0.0) } else { s.t_end_s },
+        error_at_s: if spec.output.target_at == crate::scenario::TargetAt::DeploymentEnd {
+            static_after.max(0.0)
+        } else {
+            s.t_end_s
+        },
         error_q: None,
         cancel: opts.cancel.clone(),
         massprops: if opts.massprops { Some(Vec::with_capacity(times.len() * MASSPROPS_COLUMNS.len())) } else { None },

@@ -676,9 +676,9 @@ fn attitude_error_against_a_target() {
     s.output.target_krylov_deg = Some([k[0], k[1] + 5.0, k[2]]);
     let e5 = run(&s, false).unwrap().summary.attitude_error.unwrap();
     assert!((e5.0 - 5.0).abs() < 1e-9, "{e5:?}");
-    s.output.target_at = "deployment_end".into();
+    s.output.target_at = deploydyn_core::scenario::TargetAt::DeploymentEnd;
     let ed = run(&s, false).unwrap().summary.attitude_error.unwrap();
     assert_eq!(ed.1, 300.0);
-    s.output.target_at = "whenever".into();
-    assert!(s.validate().is_err());
+    let bad = s.to_json().replace("\"deployment_end\"", "\"whenever\"");
+    assert!(ScenarioSpec::from_json(&bad).is_err());
 }
