@@ -767,8 +767,8 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
     levels = sampling.get("levels", PLAN_DEFAULTS["levels"])
     if "levels" in sampling and mode != "morris":
         raise _bad("sampling.levels", levels, f"is only for morris mode, not {mode}", "no levels")
-    if not isinstance(levels, int) or isinstance(levels, bool) or not 2 <= levels <= 1000:
-        raise _bad("sampling.levels", levels, "is not an integer in 2..1000", "an even integer >= 2, e.g. 4")
+    if not isinstance(levels, int) or isinstance(levels, bool) or not 2 <= levels <= 1000 or levels % 2:
+        raise _bad("sampling.levels", levels, "is not an even integer in 2..1000", "an even integer >= 2, e.g. 4")
 
     vary = data.get("vary")
     if not isinstance(vary, Mapping) or not vary:
