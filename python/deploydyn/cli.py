@@ -75,6 +75,13 @@ def _build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-figures", action="store_true", help="do not draw the PNG figures")
     r.add_argument("--no-aem", action="store_true", help="do not write attitude.aem (CCSDS AEM v2)")
     r.add_argument("--no-report", action="store_true", help="do not write report.html")
+    r.add_argument(
+        "--format",
+        choices=("csv", "parquet", "netcdf"),
+        default="csv",
+        dest="data_format",
+        help="format of timeseries.* and massprops.* (default csv; parquet needs the 'parquet' extra, netcdf the 'data' extra)",
+    )
 
     c = sub.add_parser("config", help="print scenarios as TOML")
     csub = c.add_subparsers(dest="config_command", metavar="WHAT", parser_class=_Parser)
@@ -148,7 +155,7 @@ def _run_engine(sc: Any, max_rows: int, show_progress: bool = False) -> Any:
         sys.stderr.flush()
 
     try:
-        return simulate(sc, max_rows=max_rows, warn=False, progress=progress if show_progress else None)
+        return simulate(sc, max_rows=max_rows, warn=False, massprops=True, progress=progress if show_progress else None)
     finally:
         if shown[0]:
             sys.stderr.write("\r\033[K")
@@ -157,7 +164,7 @@ def _run_engine(sc: Any, max_rows: int, show_progress: bool = False) -> Any:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from .config import DEFAULT_MAX_ROWS, ConfigError
-    from .io import check_output_dir, summary_json, write_results
+    from .io import check_data_format, check_output_dir, summary_json, write_results
 
     max_rows = DEFAULT_MAX_ROWS if args.max_rows is None else args.max_rows
     if max_rows < 1:
@@ -166,6 +173,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     sc = _load_scenario(args.scenario, args.sets)
     sc.check_limits(max_rows)
     check_output_dir(args.out, args.force)  # refuse before spending time on the run
+    check_data_format(args.data_format)  # a missing extra, too
     res = _run_engine(sc, max_rows, show_progress=not args.quiet and not args.json and sys.stderr.isatty())
     _print_warnings(res)
     figures, report = _optional_outputs(args)
@@ -178,6 +186,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         aem=not args.no_aem,
         report=report,
         wall_s=res.summary["wall_s"],
+        data_format=args.data_format,
     )
     _WRITTEN.append(target)
     if args.json:
