@@ -1,5 +1,9 @@
 """Result files: ``timeseries.csv``, ``summary.json`` and the figures, written atomically.
 
+The time series (and, when the run kept it, the system mass-property table ``massprops.*``) is
+CSV by default, or Parquet (``timeseries.parquet``, the ``parquet`` extra) or NetCDF-4
+(``timeseries.nc``, the ``data`` extra) instead: :data:`DATA_FORMATS`.
+
 A run directory is assembled in ``.<name>.tmp-<pid>`` next to the target and renamed into place
 only when complete, so a directory named like the target is either a complete result or absent.
 The swap into place defers SIGINT/SIGTERM (whichever thread the kernel hands them to): after a
@@ -27,20 +31,24 @@ import shutil
 import signal
 import stat
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ._extras import need
 from .config import ConfigError, Scenario, output_rows
-from .results import COLUMNS, Result, write_csv
+from .errors import MissingExtraError
+from .results import COLUMNS, Result, split_unit, write_csv, write_csv_table
 
 __all__ = [
     "CSV_NAME",
+    "DATA_FORMATS",
     "SUMMARY_NAME",
     "OutputExistsError",
     "ResultsError",
+    "check_data_format",
     "check_output_dir",
     "clean_stale_debris",
     "is_result_dir",
@@ -54,6 +62,18 @@ __all__ = [
 
 CSV_NAME = "timeseries.csv"
 SUMMARY_NAME = "summary.json"
+#: ``deploydyn run --format`` -> (file suffix, extra, modules needed to write it). The time
+#: series is ``timeseries<suffix>`` and the mass-property table ``massprops<suffix>``; a result
+#: directory holds one format (the time series is written instead of timeseries.csv, not beside).
+#: h5netcdf writes through h5py, which it declares only as its own optional extra.
+DATA_FORMATS: dict[str, tuple[str, str, tuple[str, ...]]] = {
+    "csv": (".csv", "", ()),
+    "parquet": (".parquet", "parquet", ("pyarrow", "pyarrow.parquet")),
+    "netcdf": (".nc", "data", ("xarray", "h5netcdf", "h5py")),
+}
+_TABLES = ("timeseries", "massprops")
+#: Leading columns every mass-property table has.
+MASSPROPS_BASE = ("t_s", "mass_kg")
 #: Statuses a result may have.
 STATUSES = ("ok", "inaccurate", "failed")
 #: Largest summary.json read back (64 MiB) and its deepest nesting.
@@ -262,6 +282,43 @@ def clean_stale_debris(parent: Path) -> list[Path]:
     return removed
 
 
+def check_data_format(data_format: str, feature: str | None = None) -> None:
+    """Refuse an unknown ``data_format`` (:class:`ValueError`) or one whose extra is missing
+    (:class:`~deploydyn.errors.MissingExtraError`, "--format parquet needs the 'parquet'
+    extra: ..."). The CLI calls it before the run starts."""
+    if data_format not in DATA_FORMATS:
+        raise ValueError(
+            f"data_format: {data_format!r} is not a format; allowed: " + " | ".join(f'"{f}"' for f in DATA_FORMATS)
+        )
+    _, extra, modules = DATA_FORMATS[data_format]
+    for module in modules:
+        try:
+            need(module)
+        except MissingExtraError:
+            raise MissingExtraError(feature or f"--format {data_format}", extra) from None
+
+
+def _write_table(result: Result, kind: str, data_format: str, path: Path) -> None:
+    cols, data = result._table(kind)
+    if data_format == "csv":
+        write_csv_table(cols, data, path)
+    elif data_format == "parquet":
+        pa = need("pyarrow")
+        pq = need("pyarrow.parquet")
+        fields = [pa.field(c, pa.float64(), nullable=False, metadata={"units": split_unit(c)[1]}) for c in cols]
+        meta = {"deploydyn_table": kind, "deploydyn_version": str(result.summary.get("deploydyn_version", ""))}
+        schema = pa.schema(fields, metadata=meta)
+        arrays = [pa.array(np.ascontiguousarray(data[:, j]), type=pa.float64()) for j in range(len(cols))]
+        pq.write_table(pa.Table.from_arrays(arrays, schema=schema), path)
+    else:
+        ds = result.to_xarray(kind)
+        ds.attrs["deploydyn_table"] = kind
+        ds.attrs["deploydyn_columns"] = json.dumps(list(cols))
+        for v in ds.variables.values():
+            v.encoding["_FillValue"] = None  # no fill value: a NaN of the run stays a NaN, bit for bit
+        ds.to_netcdf(path, engine="h5netcdf")
+
+
 def tmp_dir_for(out: Path) -> Path:
     return out.parent / f".{out.name}.tmp-{os.getpid()}"
 
@@ -276,14 +333,22 @@ def write_results(
     aem: bool = True,
     report: bool = True,
     wall_s: float | None = None,
+    data_format: str = "csv",
 ) -> Path:
     """Write ``timeseries.csv``, ``summary.json``, the figures, ``attitude.aem`` (CCSDS AEM v2)
     and ``report.html`` into ``out``, atomically.
+
+    ``data_format`` ("csv" | "parquet" | "netcdf", :data:`DATA_FORMATS`) writes the time series
+    as ``timeseries.csv``, ``timeseries.parquet`` or ``timeseries.nc``; a result that kept its
+    mass properties (``simulate(..., massprops=True)``) also gets ``massprops`` in the same
+    format. A missing extra raises :class:`~deploydyn.errors.MissingExtraError` before anything
+    is written.
 
     The files are written into ``.<name>.tmp-<pid>`` beside ``out`` and renamed into place only
     when all are complete. An existing non-empty ``out`` is refused unless ``force``; then it is
     replaced (the old directory is renamed aside and removed after the new one is in place).
     """
+    check_data_format(data_format, f"write_results(data_format={data_format!r})")
     target = check_output_dir(out, force)
     target.parent.mkdir(parents=True, exist_ok=True)
     clean_stale_debris(target.parent)
@@ -293,7 +358,10 @@ def write_results(
     tmp.mkdir()
     rows = len(result) > 0  # a run that failed at t = 0 has no rows: no AEM, figures or report
     try:
-        write_csv(result, tmp / CSV_NAME)
+        suffix = DATA_FORMATS[data_format][0]
+        _write_table(result, "timeseries", data_format, tmp / f"timeseries{suffix}")
+        if result.massprops is not None:
+            _write_table(result, "massprops", data_format, tmp / f"massprops{suffix}")
         if figures and rows:
             from .plots import write_figures
 
@@ -421,12 +489,27 @@ def _json_depth(text: str) -> int:
     return deepest
 
 
-def _read_csv(path: Path, columns_expected: list[str] | None = None) -> np.ndarray:
+_WHAT = {"timeseries": "time series", "massprops": "mass-property table"}
+
+
+def _check_header(path: Path, columns: list[str], expected: list[str] | None, kind: str) -> None:
+    base = COLUMNS if kind == "timeseries" else MASSPROPS_BASE
+    if tuple(columns[: len(base)]) != base or (expected is not None and columns != expected):
+        header = ",".join(columns)
+        shown = header if len(header) <= 60 else header[:57] + "..."
+        want = len(expected) if expected is not None else f"{len(base)} base"
+        raise ResultsError(
+            path, f"is not a deploydyn {_WHAT[kind]}: header {shown!r} differs from the expected {want} columns"
+        )
+
+
+def _read_csv(path: Path, columns_expected: list[str] | None = None, kind: str = "timeseries") -> tuple[list[str], np.ndarray]:
     if not path.is_file():
         raise ResultsError(path, "missing from the result directory")
     try:
         with open(path, "rb") as fh:
-            header = fh.readline().decode("ascii", errors="replace").rstrip("\r\n")
+            line = fh.readline()
+            header = line.decode("ascii", errors="replace").rstrip("\r\n")
             body_start = fh.tell()
             fh.seek(0, os.SEEK_END)
             size = fh.tell()
@@ -437,31 +520,126 @@ def _read_csv(path: Path, columns_expected: list[str] | None = None) -> np.ndarr
                 last = b"\n"
     except OSError as e:
         raise ResultsError(path, f"cannot be read ({e})") from None
+    if not line.endswith(b"\n"):
+        raise ResultsError(path, "is truncated: the header line is incomplete")
     columns = header.split(",")
-    if tuple(columns[: len(COLUMNS)]) != COLUMNS or (columns_expected is not None and columns != columns_expected):
-        shown = header if len(header) <= 60 else header[:57] + "..."
-        want = len(columns_expected) if columns_expected is not None else f"{len(COLUMNS)} base"
-        raise ResultsError(
-            path, f"is not a deploydyn time series: header {shown!r} differs from the expected {want} columns"
-        )
+    _check_header(path, columns, columns_expected, kind)
     if last != b"\n":
         raise ResultsError(path, "is truncated: the last line is incomplete")
     if size == body_start:
-        return np.zeros((0, len(columns)))
+        return columns, np.zeros((0, len(columns)))
     try:
         data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64)
     except ValueError as e:
         raise ResultsError(path, f"is truncated or malformed ({' '.join(str(e).split())})") from None
     if data.shape[1] != len(columns):
         raise ResultsError(path, f"has {data.shape[1]} columns, expected {len(columns)}")
-    return data
+    return columns, data
+
+
+def _text(v: Any) -> Any:
+    return v.decode("utf-8", errors="replace") if isinstance(v, bytes) else v
+
+
+def _read_parquet(path: Path, expected: list[str] | None, kind: str) -> tuple[list[str], np.ndarray]:
+    check_data_format("parquet", f"reading {path.name}")
+    pa = need("pyarrow")
+    pq = need("pyarrow.parquet")
+    if not path.is_file():
+        raise ResultsError(path, "missing from the result directory")
+    try:
+        table = pq.read_table(path)
+    except Exception as e:  # noqa: BLE001 - a truncated or foreign file: pyarrow says why
+        raise ResultsError(path, f"is truncated or not a Parquet file ({type(e).__name__}: {e})") from None
+    meta = table.schema.metadata or {}
+    if _text(meta.get(b"deploydyn_table")) != kind:
+        raise ResultsError(path, f"is not a deploydyn {_WHAT[kind]} (no deploydyn_table = {kind!r} in its metadata)")
+    columns = [str(c) for c in table.column_names]
+    _check_header(path, columns, expected, kind)
+    for f in table.schema:
+        if f.type != pa.float64():
+            raise ResultsError(path, f"has the column {f.name!r} of type {f.type}; allowed: double (float64)")
+        if table.column(f.name).null_count:
+            raise ResultsError(path, f"has missing values in the column {f.name!r}")
+    data = np.empty((table.num_rows, len(columns)), dtype=np.float64)
+    for j in range(len(columns)):
+        data[:, j] = table.column(j).to_numpy()
+    return columns, data
+
+
+def _read_netcdf(path: Path, expected: list[str] | None, kind: str) -> tuple[list[str], np.ndarray]:
+    check_data_format("netcdf", f"reading {path.name}")
+    h5netcdf = need("h5netcdf")
+    if not path.is_file():
+        raise ResultsError(path, "missing from the result directory")
+    try:
+        with h5netcdf.File(path, "r") as f:
+            if _text(f.attrs.get("deploydyn_table")) != kind:
+                raise ResultsError(
+                    path, f"is not a deploydyn {_WHAT[kind]} (no deploydyn_table = {kind!r} attribute)"
+                )
+            try:
+                columns = json.loads(_text(f.attrs.get("deploydyn_columns")))
+            except (TypeError, ValueError):
+                columns = None
+            if not isinstance(columns, list) or not all(isinstance(c, str) for c in columns) or not columns:
+                raise ResultsError(path, "is not a deploydyn table (no deploydyn_columns attribute)")
+            _check_header(path, columns, expected, kind)
+            names = ["time", *columns[1:]]
+            if sorted(f.variables) != sorted(names):
+                extra = sorted(set(f.variables) - set(names))
+                missing = sorted(set(names) - set(f.variables))
+                raise ResultsError(path, f"has the variables {extra} and lacks {missing}; allowed: time and the columns")
+            arrays = []
+            for name in names:
+                v = f.variables[name]
+                if tuple(v.dimensions) != ("time",) or v.dtype != np.float64:
+                    raise ResultsError(
+                        path, f"has the variable {name!r} as {v.dtype}{tuple(v.dimensions)}; allowed: float64(time)"
+                    )
+                arrays.append(np.asarray(v[...], dtype=np.float64))
+    except ResultsError:
+        raise
+    except Exception as e:  # noqa: BLE001 - a truncated or foreign file: h5py says why
+        raise ResultsError(path, f"is truncated or not a NetCDF-4 file ({type(e).__name__}: {e})") from None
+    data = np.empty((len(arrays[0]), len(columns)), dtype=np.float64)
+    for j, a in enumerate(arrays):
+        data[:, j] = a
+    return columns, data
+
+
+_Reader = Callable[[Path, "list[str] | None", str], "tuple[list[str], np.ndarray]"]
+_READERS: dict[str, _Reader] = {"csv": _read_csv, "parquet": _read_parquet, "netcdf": _read_netcdf}
+
+
+def _data_files(d: Path) -> tuple[str, Path, Path | None]:
+    """The format of the tables in ``d``, the time series and the mass-property table (or None);
+    :class:`ResultsError` when tables of more than one format are present."""
+    found = {
+        (kind, fmt): d / f"{kind}{suffix}"
+        for fmt, (suffix, _, _) in DATA_FORMATS.items()
+        for kind in _TABLES
+        if os.path.lexists(d / f"{kind}{suffix}")
+    }
+    formats = sorted({fmt for _, fmt in found}, key=list(DATA_FORMATS).index)
+    if len(formats) > 1:
+        names = ", ".join(sorted(p.name for p in found.values()))
+        raise ResultsError(
+            d, f"holds {names}: tables of more than one format (mixed files); allowed: one format per directory"
+        )
+    fmt = formats[0] if formats else "csv"
+    ts = d / f"timeseries{DATA_FORMATS[fmt][0]}"  # a reader says when it is missing
+    return fmt, ts, found.get(("massprops", fmt))
 
 
 def load_results(directory: str | os.PathLike[str]) -> Result:
     """Read a result directory written by ``deploydyn run`` (or :func:`write_results`).
 
+    The tables are read in the format present (``timeseries.csv``, ``timeseries.parquet`` or
+    ``timeseries.nc``, and ``massprops.*`` beside it when the run kept it; Parquet needs the
+    ``parquet`` extra, NetCDF the ``data`` extra), every value bit for bit as written.
     Raises :class:`ResultsError` for a missing directory, a missing, truncated or foreign
-    ``summary.json`` or ``timeseries.csv``, or files that disagree with each other.
+    ``summary.json`` or table, tables of two formats, or files that disagree with each other.
     """
     d = Path(directory)
     if not d.is_dir():
@@ -469,8 +647,8 @@ def load_results(directory: str | os.PathLike[str]) -> Result:
     summary = _read_summary(d / SUMMARY_NAME)
     cols = summary.get("columns")
     expected = [str(c) for c in cols] if isinstance(cols, list) and cols else None
-    data = _read_csv(d / CSV_NAME, expected)
-    csv = d / CSV_NAME
+    fmt, csv, mp_path = _data_files(d)
+    _, data = _READERS[fmt](csv, expected, "timeseries")
     try:
         scenario = Scenario.from_dict(summary["scenario"]) if summary.get("scenario") else None
     except ConfigError as e:
@@ -504,4 +682,12 @@ def load_results(directory: str | os.PathLike[str]) -> Result:
             raise ResultsError(
                 csv, f"ends at t = {t_last!r} s but summary.json says final t_s = {final['t_s']!r}: mixed files"
             )
-    return Result(expected or list(COLUMNS), data, summary, scenario)
+    massprops = None
+    if mp_path is not None:
+        mcols, mdata = _READERS[fmt](mp_path, None, "massprops")
+        if mdata.shape[0] != n or not np.array_equal(mdata[:, 0], data[:, 0]):
+            raise ResultsError(
+                mp_path, f"has {mdata.shape[0]} rows at other times than the {n} of {csv.name}: truncated or mixed files"
+            )
+        massprops = (mcols, mdata)
+    return Result(expected or list(COLUMNS), data, summary, scenario, massprops=massprops)

@@ -16,7 +16,7 @@ import numpy as np
 from . import _core
 from .config import Scenario
 
-__all__ = ["COLUMNS", "Result", "write_csv"]
+__all__ = ["COLUMNS", "Result", "split_unit", "write_csv", "write_csv_table"]
 
 #: The output columns, in order (the header of ``timeseries.csv``); defined once, in the core
 #: (``deploydyn_core::sim::COLUMNS``). The tests compare it with the contract of the issue.
@@ -222,9 +222,14 @@ def _g(v: Any) -> str:
 
 def write_csv(result: Result, path: str | os.PathLike[str]) -> None:
     """One row per output time, the contract header, every value with repr precision."""
-    data = result.data
+    write_csv_table(result.columns, result.data, path)
+
+
+def write_csv_table(columns: Iterable[str], data: np.ndarray, path: str | os.PathLike[str]) -> None:
+    """A header line of ``columns``, then one line per row of ``data``, each value as ``repr``
+    (the shortest text that reads back to the same binary64)."""
     with open(path, "w", encoding="ascii", newline="\n") as fh:
-        fh.write(",".join(result.columns) + "\n")
+        fh.write(",".join(columns) + "\n")
         chunk = 4096
         for start in range(0, data.shape[0], chunk):
             rows = data[start : start + chunk].tolist()
