@@ -1,6 +1,6 @@
-"""Command line of sweeps: ``deploydyn sweep | sweep-export | sweep-plot``.
+"""Command line of sweeps: ``deploydyn sweep | sweep-export | sweep-plot | sweep-sensitivity``.
 
-``add_subcommands(subparsers)`` registers the three commands on the ``deploydyn`` parser; each
+``add_subcommands(subparsers)`` registers the four commands on the ``deploydyn`` parser; each
 sets ``args.sweep_func``, which returns the exit code::
 
     deploydyn sweep SWEEP.toml --out DIR [--dask-local N | --scheduler URL] [--restart]
@@ -8,6 +8,8 @@ sets ``args.sweep_func``, which returns the exit code::
     deploydyn sweep-export DIR --format csv|parquet [--output PATH]
     deploydyn sweep-plot DIR --x KEY --y METRIC [--z METRIC] [--agg mean|median|min|max]
                              [--output PATH]
+    deploydyn sweep-sensitivity DIR --method sobol|morris [--metric NAME ...]
+                                    [--resamples N] [--conf-level P] [--no-plot]
 
 Exit codes: 0 done (failed runs are recorded in the ledger, with a warning), 1 runs that could
 not be carried out (Dask trouble; rerun to retry them), 2 bad input (one line naming the key,
@@ -38,10 +40,12 @@ def _err(message: str) -> None:
 
 
 def add_subcommands(subparsers: Any) -> None:
-    """Register ``sweep``, ``sweep-export`` and ``sweep-plot`` on a ``add_subparsers()`` object."""
+    """Register ``sweep``, ``sweep-export``, ``sweep-plot`` and ``sweep-sensitivity`` on a
+    ``add_subparsers()`` object."""
     s = subparsers.add_parser(
         "sweep",
-        help="run a sweep file (random or grid) into a resumable results ledger DIR/sweep.sqlite",
+        help="run a sweep file (random, grid, lhs, sobol, halton, saltelli or morris) into a resumable "
+        "results ledger DIR/sweep.sqlite",
         description="Run every scenario of a sweep file and record one row per run in DIR/sweep.sqlite. "
         "Rerunning the same command resumes; a changed sweep file is refused unless --restart.",
     )
@@ -110,6 +114,37 @@ def add_subcommands(subparsers: Any) -> None:
     )
     p.set_defaults(sweep_func=_cmd_plot)
 
+    a = subparsers.add_parser(
+        "sweep-sensitivity",
+        help="Sobol' or Morris sensitivity indices of a saltelli or morris sweep (SALib)",
+        description="First-order and total Sobol' indices (--method sobol, a sweep with mode = \"saltelli\") "
+        "or Morris mu*/sigma (--method morris, mode = \"morris\") of each metric to each varied key, with "
+        "confidence intervals: DIR/sensitivity.csv and the bar chart DIR/sensitivity.png.",
+    )
+    a.add_argument("directory", metavar="DIR", help="a sweep output directory (its sweep.sqlite ledger)")
+    a.add_argument(
+        "--method",
+        required=True,
+        choices=("sobol", "morris"),
+        help="sobol: Sobol' indices S1 and ST (saltelli sweep); morris: elementary effects (morris sweep)",
+    )
+    a.add_argument(
+        "--metric",
+        action="extend",
+        nargs="+",
+        default=None,
+        metavar="NAME",
+        help="metrics to analyse (repeatable; default: every numeric metric with a value in every run)",
+    )
+    a.add_argument(
+        "--resamples", type=int, default=100, metavar="N", help="bootstrap resamples of the confidence intervals (default 100)"
+    )
+    a.add_argument(
+        "--conf-level", type=float, default=0.95, metavar="P", help="confidence level of the intervals (default 0.95)"
+    )
+    a.add_argument("--no-plot", action="store_true", help="write sensitivity.csv only, no bar chart")
+    a.set_defaults(sweep_func=_cmd_sensitivity)
+
 
 # --------------------------------------------------------------------------------------------
 # sweep
@@ -120,6 +155,7 @@ class _Stop(threading.Event):
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from .config import ConfigError
+    from .errors import MissingExtraError
     from .sweeps import (
         DEFAULT_CHUNK,
         SweepInterrupted,
@@ -167,7 +203,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             sys.stdout.flush()
             os._exit(code)
         return code
-    except ConfigError as e:
+    except (ConfigError, MissingExtraError) as e:
         _err(str(e))
         return EXIT_USAGE
     except SweepRuntimeError as e:
@@ -234,6 +270,55 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_sensitivity(args: argparse.Namespace) -> int:
+    from .errors import MissingExtraError, SweepError, SweepRuntimeError
+    from .sensitivity import analyze_sweep, write_outputs
+
+    try:
+        res = analyze_sweep(
+            args.directory,
+            args.method,
+            args.metric,
+            num_resamples=args.resamples,
+            conf_level=args.conf_level,
+        )
+        for m, why in res.skipped:
+            sys.stderr.write(f"deploydyn: note: {m} skipped: {why}\n")
+        for note in res.notes:
+            sys.stderr.write(f"deploydyn: note: {note}\n")
+        if not res.metrics:
+            _err(f"{args.directory}: no metric varies over the plan; nothing to analyse")
+            return EXIT_USAGE
+        csv_path, png = write_outputs(args.directory, res, plot=not args.no_plot)
+    except (SweepError, MissingExtraError) as e:
+        _err(str(e))
+        return EXIT_USAGE
+    except SweepRuntimeError as e:
+        _err(str(e))
+        return EXIT_FAILED
+    _print_indices(res)
+    print(csv_path)
+    if png is not None:
+        print(png)
+    return EXIT_OK
+
+
+def _print_indices(res: Any) -> None:
+    width = max(len(k) for k in res.keys)
+    for m in res.metrics:
+        print(m)
+        for r in (r for r in res.rows if r["metric"] == m):
+            if res.method == "sobol":
+                print(
+                    f"  {r['key']:<{width}}  S1 {r['S1']:7.3f} +- {r['S1_conf']:.3f}   "
+                    f"ST {r['ST']:7.3f} +- {r['ST_conf']:.3f}"
+                )
+            else:
+                print(
+                    f"  {r['key']:<{width}}  mu* {r['mu_star']:11.4g} +- {r['mu_star_conf']:.3g}   sigma {r['sigma']:.4g}"
+                )
+
+
 # --------------------------------------------------------------------------------------------
 # Stand-alone entry: python -m deploydyn.sweep_cli
 # --------------------------------------------------------------------------------------------
@@ -258,8 +343,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     if getattr(args, "sweep_func", None) is None:
         p.print_help(sys.stderr)
         return EXIT_USAGE
+    from .errors import MissingExtraError
+
     try:
         return int(args.sweep_func(args))
+    except MissingExtraError as e:
+        _err(str(e))
+        return EXIT_USAGE
     except BrokenPipeError:
         return EXIT_OK
     except OSError as e:
