@@ -64,7 +64,7 @@ def test_run_paper_scenario_writes_every_contract_file(tmp_path):
     proc = run_cli("run", "--out", str(out), "--force")
     assert proc.returncode == 0, proc.stderr
     assert sorted(p.name for p in out.iterdir()) == sorted(
-        FIGURES + ["summary.json", "timeseries.csv", "attitude.aem", "report.html"]
+        FIGURES + ["summary.json", "timeseries.csv", "massprops.csv", "attitude.aem", "report.html"]
     )
     assert (out / "attitude.aem").read_text().startswith("CCSDS_AEM_VERS = 2.0")
     assert (out / "report.html").stat().st_size < 15e6
@@ -191,7 +191,7 @@ def test_existing_output_is_refused_unless_force(tmp_path):
     assert run_cli("run", "--out", str(out), "--quiet", "--no-figures", *_sets(FAST)).returncode == 0
     proc = run_cli("run", "--out", str(out), "--force", "--quiet", "--no-figures", "--no-aem", "--no-report", *_sets(FAST))
     assert proc.returncode == 0, proc.stderr
-    assert sorted(p.name for p in out.iterdir()) == ["summary.json", "timeseries.csv"]
+    assert sorted(p.name for p in out.iterdir()) == ["massprops.csv", "summary.json", "timeseries.csv"]
     assert debris(tmp_path) == []
     # an existing empty directory is fine without --force
     empty = tmp_path / "empty"

@@ -924,8 +924,25 @@ pub fn run_batch_opts(
             })
             .collect()
     };
-    match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
-        Ok(pool) => pool.install(job),
-        Err(_) => job(),
+    match pool(threads) {
+        Some(pool) => pool.install(job),
+        None => job(),
     }
+}
+
+/// One worker pool per thread count, built on first use and kept: a design or a sweep calls
+/// the batch many times with small batches, and building threads each time costs more than
+/// the runs.
+fn pool(threads: usize) -> Option<Arc<rayon::ThreadPool>> {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();
+    let map = POOLS.get_or_init(|| Mutex::new(HashMap::new()));
+    let mut map = map.lock().ok()?;
+    if let Some(p) = map.get(&threads) {
+        return Some(p.clone());
+    }
+    let p = Arc::new(rayon::ThreadPoolBuilder::new().num_threads(threads).build().ok()?);
+    map.insert(threads, p.clone());
+    Some(p)
 }

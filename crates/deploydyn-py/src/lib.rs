@@ -16,7 +16,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
 
 /// The Python exception for a core error: `deploydyn.errors.ConfigError(key, value, problem,
@@ -70,24 +70,30 @@ fn interruptible<T: Send>(
     mut tick: impl FnMut(Python<'_>) -> PyResult<()>,
     job: impl FnOnce() -> T + Send,
 ) -> PyResult<T> {
-    let done = AtomicBool::new(false);
+    // The worker signals completion through a condition variable: the caller wakes at once
+    // when the run ends (small batches in a loop pay no polling delay), and at least every
+    // 50 ms to let Python look at signals.
+    let done = (Mutex::new(false), Condvar::new());
     std::thread::scope(|scope| {
         let done = &done;
         let handle = scope.spawn(move || {
             let r = catch_unwind(AssertUnwindSafe(job));
-            done.store(true, Ordering::Release);
+            if let Ok(mut d) = done.0.lock() {
+                *d = true;
+            }
+            done.1.notify_all();
             r
         });
         loop {
-            // Sleep in 2 ms slices for up to 50 ms without the GIL, then let Python look at signals.
             let finished = py.detach(|| {
-                for _ in 0..25 {
-                    if done.load(Ordering::Acquire) {
-                        return true;
-                    }
-                    std::thread::sleep(Duration::from_millis(2));
+                let Ok(guard) = done.0.lock() else { return true };
+                if *guard {
+                    return true;
                 }
-                done.load(Ordering::Acquire)
+                match done.1.wait_timeout(guard, Duration::from_millis(50)) {
+                    Ok((g, _)) => *g,
+                    Err(_) => true,
+                }
             });
             if finished {
                 break;
