@@ -372,13 +372,13 @@ class Sweep:
             return [tuple(r) for r in itertools.product(*(p.args for p in self.params))]
         if self.mode in CUBE_MODES:
             u = self.unit_sample()
-            cols = [p.ppf(u[:, j]) for j, p in enumerate(self.params)]
-            for p, col in zip(self.params, cols, strict=True):
+            design = [p.ppf(u[:, j]) for j, p in enumerate(self.params)]
+            for p, col in zip(self.params, design, strict=True):
                 if p.dist != "values":
                     bad = next((x for x in col if not math.isfinite(x)), None)
                     if bad is not None:  # pragma: no cover - designs stay inside (0, 1)
                         raise _bad(f"vary.{json.dumps(p.key)}", bad, "drew a value that is not finite", "narrower bounds")
-            return list(zip(*cols, strict=True))
+            return list(zip(*design, strict=True))
         n = self.n_runs
         cols: list[list[Any]] = []
         for p in self.params:
