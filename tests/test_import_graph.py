@@ -152,4 +152,4 @@ def test_matplotlib_is_imported_only_by_the_plotting_modules():
             )
             if any(m == "matplotlib" or m.startswith("matplotlib.") for m in mods):
                 users.add(name)
-    assert users == {f"{PKG}.plots", f"{PKG}.sweep_plots"}
+    assert users == {f"{PKG}.plots", f"{PKG}.sweep_plots", f"{PKG}.design_output"}

@@ -480,9 +480,12 @@ def test_load_sweep_dtypes(small_sweep: Path) -> None:
     df = load_sweep(small_sweep)
     assert list(df.columns) == ["run_id", *PARAMS, *METRICS, "status", "error"]
     assert df["run_id"].dtype == np.int64
-    for c in [*PARAMS, *(m for m in METRICS if m != "rhs_evals")]:
+    from deploydyn.ledger import METRIC_DOCS
+
+    for c in [*PARAMS, *(m for m in METRICS if METRIC_DOCS[m][0] == "REAL")]:
         assert df[c].dtype == np.float64, c
-    assert str(df["rhs_evals"].dtype) == "Int64"
+    for c in (m for m in METRICS if METRIC_DOCS[m][0] == "INTEGER"):
+        assert str(df[c].dtype) == "Int64", c
     assert isinstance(df["status"].dtype, pd.StringDtype) and isinstance(df["error"].dtype, pd.StringDtype)
     assert df.attrs["mode"] == "random" and df.attrs["parameters"] == PARAMS
     assert len(df) == 20 and df["run_id"].is_monotonic_increasing
