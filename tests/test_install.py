@@ -56,7 +56,7 @@ def test_bare_install_run_writes_what_it_can_and_says_what_it_skipped(bare_pytho
     out = tmp_path / "o"
     r = _run(bare_python, "-m", "deploydyn", "run", "--out", str(out), "--set", "simulation.method=dop853", "--quiet")
     assert r.returncode == 0, r.stderr
-    assert sorted(p.name for p in out.iterdir()) == ["attitude.aem", "summary.json", "timeseries.csv"]
+    assert sorted(p.name for p in out.iterdir()) == ["attitude.aem", "massprops.csv", "summary.json", "timeseries.csv"]
     assert "figures skipped" in r.stderr and "pip install 'deploydyn[plot]'" in r.stderr
     assert "report.html skipped" in r.stderr and "pip install 'deploydyn[report]'" in r.stderr
     assert json.loads((out / "summary.json").read_text())["status"] == "ok"

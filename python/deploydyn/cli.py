@@ -391,6 +391,12 @@ def _main(argv: Sequence[str] | None = None) -> int:
         except OSError as e:
             _err(f"{e.filename or ''}: {e.strerror or e}" if e.filename else str(e))
             return EXIT_FAILED
+        except Exception:
+            # A signal's exception raised inside a C extension's callback (matplotlib's Agg
+            # renderer turns it into "ValueError: Invalid bounding box") is still an interrupt.
+            if _SEEN:
+                raise _Interrupted(_SEEN[0]) from None
+            raise
     except _Interrupted as e:
         _SEEN.clear()
         out = getattr(locals().get("args"), "out", None)

@@ -55,12 +55,10 @@ def write_outputs(res: Any, outdir: Path, *, compare: bool = True, figures: bool
 
 
 def _convergence(res: Any, path: Path) -> None:
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
+    fig = Figure(figsize=(7, 4), dpi=110)
+    ax = fig.add_subplot()
     n = [h["evaluation"] for h in res.history]
     obj = [h["objective"] if h["objective"] is not None else math.nan for h in res.history]
     best = [h["best"] if h["best"] is not None else math.nan for h in res.history]
@@ -79,7 +77,6 @@ def _convergence(res: Any, path: Path) -> None:
     ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)
 
 
 def _compare(res: Any, cdir: Path, figures: bool) -> None:
@@ -99,12 +96,10 @@ def _compare(res: Any, cdir: Path, figures: bool) -> None:
 
 def compare_figure(base: Any, best: Any, path: Path) -> None:
     """Krylov angles and body rates of the baseline and the optimum, one figure."""
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(2, 3, figsize=(11, 5.5), dpi=110, sharex=True)
+    fig = Figure(figsize=(11, 5.5), dpi=110)
+    axes = fig.subplots(2, 3, sharex=True)
     for j, (col, lab) in enumerate((("roll_deg", "roll"), ("pitch_deg", "pitch"), ("yaw_deg", "yaw"))):
         for r, name, style in ((base, "baseline", "--"), (best, "optimum", "-")):
             axes[0, j].plot(r.t, r[col], style, lw=1.2, label=name)
@@ -120,7 +115,6 @@ def compare_figure(base: Any, best: Any, path: Path) -> None:
     fig.suptitle("baseline vs optimum programme", fontsize=10)
     fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)
 
 
 def _write_pareto(res: Any, outdir: Path, figures: bool) -> None:
@@ -142,12 +136,10 @@ def _write_pareto(res: Any, outdir: Path, figures: bool) -> None:
         w.writerow(["point"] + keys + names + ["scenario"])
         w.writerows(rows)
     if figures and len(names) >= 2:
-        import matplotlib
+        from matplotlib.figure import Figure
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(6, 4.5), dpi=110)
+        fig = Figure(figsize=(6, 4.5), dpi=110)
+        ax = fig.add_subplot()
         allf = [r.objectives for r in res.records if r.feasible]
         if allf:
             ax.plot([f[0] for f in allf], [f[1] for f in allf], ".", ms=2, color="0.7", label="feasible evaluations")
@@ -159,4 +151,4 @@ def _write_pareto(res: Any, outdir: Path, figures: bool) -> None:
         ax.legend(fontsize=8)
         fig.tight_layout()
         fig.savefig(outdir / "pareto.png")
-        plt.close(fig)
+    
