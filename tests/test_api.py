@@ -336,7 +336,15 @@ def test_figures_have_labelled_axes_and_log_scales(fast_result):
     assert plots.fig_inertia(fast_result).axes[0].get_yscale() == "log"
     assert plots.fig_momentum_error(fast_result).axes[0].get_yscale() == "log"
     assert len(plots.fig_deployment(fast_result).axes) == 4
-    assert "matplotlib.pyplot" not in sys.modules  # the object API only: no global state
+    # the object API only, no global state: checked in a fresh process (other libraries in this
+    # one, e.g. cma, import pyplot themselves)
+    code = (
+        "import sys, deploydyn as dd\nfrom deploydyn import plots\n"
+        "r = dd.simulate(dd.Scenario.paper(), method='dop853', rtol=1e-8)\n"
+        "[make(r) for make in plots.FIGURES.values()]\nprint('matplotlib.pyplot' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0 and out.stdout.strip() == "False", out.stderr
 
 
 def test_write_figures_writes_five_pngs(fast_result, tmp_path):

@@ -5,7 +5,6 @@ torque is on, and a result without rows writes no figure and says so."""
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -61,7 +60,6 @@ def test_fig6_has_one_line_per_body_and_the_ring_panels(panels: dd.Result) -> No
     ]  # fmt: skip
     np.testing.assert_array_equal(fig.axes[3].get_lines()[0].get_ydata(), panels["antenna_rk_m"])
     assert fig.axes[-1].get_xlabel() == "time t [s]"
-    assert "matplotlib.pyplot" not in sys.modules
 
 
 def test_fig6_of_a_boom_and_of_a_rigid_body(boom: dd.Result) -> None:

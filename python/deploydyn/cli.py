@@ -332,6 +332,15 @@ def _interrupted(signum: int, out: Any, result_dir: Any) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``deploydyn`` command; returns the exit code."""
+    try:
+        return _main_hooked(argv)
+    except KeyboardInterrupt:  # before the handlers were installed
+        return _interrupted(signal.SIGINT, None, None)
+    except _Interrupted as e:  # while they were being installed
+        return _interrupted(e.signum, None, None)
+
+
+def _main_hooked(argv: Sequence[str] | None) -> int:
     _SEEN.clear()
     _WRITTEN.clear()
     old_hook = sys.unraisablehook
@@ -346,8 +355,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         if _SEEN and code < 128:  # a signal whose exception Python swallowed
             return _interrupted(_SEEN[0], None, _WRITTEN[0] if _WRITTEN else None)
         return code
-    except KeyboardInterrupt:  # before the handlers were installed
-        return _interrupted(signal.SIGINT, None, None)
     finally:
         sys.unraisablehook = old_hook
 
