@@ -84,6 +84,7 @@ pytest: build test-deps
 bench: build
 	@if [ -f benchmarks/run.py ]; then $(PY) benchmarks/run.py; \
 	else echo "benchmarks/run.py not present yet: nothing to run"; fi
+	$(PY) benchmarks/design_bench.py --json benchmarks/design_results.json
 
 clean:
 	rm -rf out .pytest_cache .hypothesis

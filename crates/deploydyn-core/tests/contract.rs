@@ -682,3 +682,49 @@ fn attitude_error_against_a_target() {
     let bad = s.to_json().replace("\"deployment_end\"", "\"whenever\"");
     assert!(ScenarioSpec::from_json(&bad).is_err());
 }
+
+/// Several bodies: the precomputed sum of the resting bodies plus the moving ones equals the
+/// body-by-body sum (to round-off, 1e-13 relative) at 4000 times through every phase, and
+/// exactly at the events (where the body-by-body path is taken).
+#[test]
+fn resting_bodies_sum_equals_the_body_by_body_sum() {
+    use deploydyn_core::mass::MassPropsProvider;
+    let mut v: serde_json::Value = serde_json::from_str(&ScenarioSpec::paper().to_json()).unwrap();
+    v["deployment"]["start_s"] = json!(60.0);
+    v["simulation"]["t_end_s"] = json!(400.0);
+    let law = json!({"start_s": 10.0, "duration_s": 20.0, "ramp_s": 5.0, "shape": "septic"});
+    let law2 = json!({"start_s": 100.0, "duration_s": 40.0, "ramp_s": 5.0, "shape": "cycloidal"});
+    v["bodies"] = json!([
+        {"kind": "hinge", "name": "a", "mass_kg": 2.0, "inertia_kgm2": [0.05, 0.02, 0.07],
+         "cm_m": [0.3, 0.0, 0.25], "hinge_point_m": [0.25, 0.0, 0.25], "hinge_axis": [0.0, 1.0, 0.0],
+         "angle_deg": 90.0, "law": law},
+        {"kind": "slide", "name": "b", "mass_kg": 1.0, "inertia_kgm2": [0.01, 0.01, 0.01],
+         "cm_m": [0.0, 0.2, 0.0], "direction": [0.0, 1.0, 0.0], "distance_m": 0.5, "law": law2},
+    ]);
+    let s = ScenarioSpec::from_json(&v.to_string()).unwrap();
+    let bodies = s.bodies().unwrap();
+    let n = bodies.items.len();
+    assert_eq!(n, 3);
+    let mut times: Vec<f64> = (0..4000).map(|k| -5.0 + 0.1 * k as f64).collect();
+    times.extend([10.0, 30.0, 60.0, 100.0, 140.0, 360.0]);
+    for t in times {
+        let fast = bodies.mass_props(t);
+        let mut slow = bodies.body_props(0, t);
+        for i in 1..n {
+            slow = slow.add(&bodies.body_props(i, t));
+        }
+        let scale = slow.inertia_kgm2.abs().max();
+        assert!((fast.inertia_kgm2 - slow.inertia_kgm2).abs().max() <= 1e-13 * scale, "Θ at {t}");
+        let ds = (fast.inertia_dot_kgm2_s - slow.inertia_dot_kgm2_s).abs().max();
+        assert!(ds <= 1e-13 * scale.max(1.0), "Θ' at {t}");
+        assert!(
+            (fast.first_moment_kgm - slow.first_moment_kgm).norm() <= 1e-13 * slow.first_moment_kgm.norm(),
+            "S at {t}"
+        );
+        assert!(
+            (fast.h_rel_kgm2_s - slow.h_rel_kgm2_s).norm() <= 1e-13 * slow.h_rel_kgm2_s.norm().max(1.0),
+            "K at {t}"
+        );
+        assert!((fast.mass_kg - slow.mass_kg).abs() <= 1e-13 * slow.mass_kg);
+    }
+}

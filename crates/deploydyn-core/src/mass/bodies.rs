@@ -128,6 +128,20 @@ pub struct Bodies {
     /// a body at rest costs a copy, not an evaluation. Filled by [`Bodies::new`]; empty means
     /// "evaluate always".
     frozen: Vec<Option<Frozen>>,
+    /// The start and end times of the bodies that can rest, sorted and distinct.
+    events: Vec<f64>,
+    /// Per open interval between consecutive events (and before the first, after the last):
+    /// the summed properties of the bodies at rest in it and the indices of the moving ones.
+    phases: Vec<Phase>,
+}
+
+/// The bodies at rest and in motion over one open interval between events.
+#[derive(Debug, Clone, PartialEq)]
+struct Phase {
+    /// Sum of the resting bodies' properties (in index order), if any rests.
+    rest: Option<MassProps>,
+    /// Indices of the bodies in motion.
+    active: Vec<usize>,
 }
 
 /// A body's constant properties outside its motion `[t0, t1]`.
@@ -157,8 +171,31 @@ impl Bodies {
                 }
                 Some(Frozen { t0, t1, before: b.body.mass_props(t0), after: b.body.mass_props(t1) })
             })
-            .collect();
-        Bodies { items, frozen }
+            .collect::<Vec<Option<Frozen>>>();
+        let mut events: Vec<f64> = frozen.iter().flatten().flat_map(|f| [f.t0, f.t1]).collect();
+        events.sort_by(|a, b| a.total_cmp(b));
+        events.dedup();
+        // Interval k is (events[k-1], events[k]) with events[-1] = -inf, events[n] = +inf.
+        let mut phases = Vec::with_capacity(events.len() + 1);
+        for k in 0..=events.len() {
+            let lo = if k == 0 { f64::NEG_INFINITY } else { events[k - 1] };
+            let hi = if k == events.len() { f64::INFINITY } else { events[k] };
+            let mut rest: Option<MassProps> = None;
+            let mut active = vec![];
+            for (i, f) in frozen.iter().enumerate() {
+                let resting = match f {
+                    Some(f) if hi <= f.t0 => Some(f.before),
+                    Some(f) if lo >= f.t1 => Some(f.after),
+                    _ => None,
+                };
+                match resting {
+                    Some(p) => rest = Some(rest.map_or(p, |r| r.add(&p))),
+                    None => active.push(i),
+                }
+            }
+            phases.push(Phase { rest, active });
+        }
+        Bodies { items, frozen, events, phases }
     }
 
     /// Properties of body `i` at `t_s` (a copy when it is at rest).
@@ -194,11 +231,32 @@ impl Bodies {
 impl MassPropsProvider for Bodies {
     /// The sum over the bodies, starting from the first body's own values (so one body's
     /// properties pass through unchanged, bit for bit).
+    ///
+    /// Several bodies: between the events (a body's start or end) the resting bodies' sum is
+    /// precomputed, so only the moving ones are evaluated; exactly at an event every body is
+    /// taken in turn.
     #[inline]
     fn mass_props(&self, t_s: f64) -> MassProps {
         let n = self.items.len();
         if n == 0 {
             return MassProps::zero();
+        }
+        if n > 1 && !self.phases.is_empty() {
+            let k = self.events.partition_point(|&e| e < t_s);
+            if self.events.get(k) != Some(&t_s) {
+                let ph = &self.phases[k];
+                let mut it = ph.active.iter();
+                let mut acc = match (ph.rest, it.next()) {
+                    (Some(r), Some(&i)) => r.add(&self.items[i].body.mass_props(t_s)),
+                    (Some(r), None) => r,
+                    (None, Some(&i)) => self.items[i].body.mass_props(t_s),
+                    (None, None) => MassProps::zero(),
+                };
+                for &i in it {
+                    acc = acc.add(&self.items[i].body.mass_props(t_s));
+                }
+                return acc;
+            }
         }
         let mut acc = self.body_props(0, t_s);
         for i in 1..n {
