@@ -7,7 +7,8 @@
 
 Cases (targets of the issues):
   I9    P2 (paper, RK4 h = 1 ms, 300 s, engine time) now against deploydyn 0.1, both in worker
-        processes of this invocation, runs alternated: current <= 1.03 x 0.1.
+        processes of this invocation (5 generations of fresh worker pairs, 5 alternated pairs
+        each): current <= 1.03 x 0.1.
   I10a  examples/panels_then_ring.toml, RK4 h = 1 ms, t_end 300 s: <= 1.4 x the paper's engine time.
   I10b  the same with DOP853 rtol 1e-12 (atol 1e-14): <= 2 x the paper's DOP853 rtol 1e-12 time.
   I10c  one hinged panel on the rigid carrier, RK4 h = 1 ms, 300 s: <= 150 ns per RK4 step.
@@ -95,6 +96,12 @@ def paired(run_a: Callable[[], float], run_b: Callable[[], float], pairs: int) -
         else:
             b.append(run_b())
             a.append(run_a())
+    return pair_stats(a, b)
+
+
+def pair_stats(a: list[float], b: list[float]) -> dict[str, Any]:
+    """Medians, ratios and spreads of paired timings `a[i]`, `b[i]`."""
+    pairs = len(a)
     ratios = [y / x for x, y in zip(a, b)]
     q1, q3 = quartiles(ratios)
     return {
@@ -193,35 +200,54 @@ def case_i9(smoke: bool, ref01: Path = DEFAULT_REF01) -> dict[str, Any]:
         out["skipped"] = f"0.1 build not available (no package with a compiled _core in {ref01}); produce it: {MAKE_REF01}"
         return out
     t_end = 10.0 if smoke else 300.0
-    pairs = 5 if smoke else 21
-    old = new = None
-    try:
-        old = Worker(str(ref01), t_end)
-        new = Worker(None, t_end)
-        out["old_file"], out["new_file"] = old.info["file"], new.info["file"]
-        out["old_version"], out["new_version"] = old.info["version"], new.info["version"]
-        if not Path(old.info["file"]).resolve().is_relative_to(ref01.resolve()):
-            out["skipped"] = f"PYTHONPATH={ref01} imported deploydyn from {old.info['file']}, not the 0.1 copy"
+    # Fresh worker processes per generation: a process's placement (core, stack and heap
+    # alignment) shifts its speed by a few per cent for its whole life, so one pair of processes
+    # measures that placement as much as the code. Five generations of five pairs average it out.
+    gens, pairs = (1, 5) if smoke else (5, 5)
+    a_all: list[float] = []
+    b_all: list[float] = []
+    ra_all: list[float] = []
+    rb_all: list[float] = []
+    for g in range(gens):
+        old = new = None
+        try:
+            if g % 2 == 0:
+                old, new = Worker(str(ref01), t_end), Worker(None, t_end)
+            else:
+                new, old = Worker(None, t_end), Worker(str(ref01), t_end)
+            if g == 0:
+                out["old_file"], out["new_file"] = old.info["file"], new.info["file"]
+                out["old_version"], out["new_version"] = old.info["version"], new.info["version"]
+                if not Path(old.info["file"]).resolve().is_relative_to(ref01.resolve()):
+                    out["skipped"] = f"PYTHONPATH={ref01} imported deploydyn from {old.info['file']}, not the 0.1 copy"
+                    return out
+                if Path(new.info["file"]).resolve().is_relative_to(ref01.resolve()):
+                    out["skipped"] = f"the current package resolved to the 0.1 copy ({new.info['file']})"
+                    return out
+                dq = max(abs(x - y) for x, y in zip(old.info["q"], new.info["q"]))
+                dw = max(abs(x - y) for x, y in zip(old.info["omega"], new.info["omega"]))
+                out["final_q_diff"], out["final_omega_diff"] = dq, dw
+                out["steps"] = new.info["steps"]
+            for _ in range(2):  # warm both
+                old.run()
+                new.run()
+            r = paired(old.run, new.run, pairs)
+            a_all += r["a_all_s"]
+            b_all += r["b_all_s"]
+            # variant (hint, no target): the carrier alone, no carried body
+            r = paired(lambda: old.run("rigid"), lambda: new.run("rigid"), 3)
+            ra_all += r["a_all_s"]
+            rb_all += r["b_all_s"]
+        except (OSError, RuntimeError, ValueError) as e:
+            out["skipped"] = f"worker error: {e}"
             return out
-        if Path(new.info["file"]).resolve().is_relative_to(ref01.resolve()):
-            out["skipped"] = f"the current package resolved to the 0.1 copy ({new.info['file']})"
-            return out
-        dq = max(abs(x - y) for x, y in zip(old.info["q"], new.info["q"]))
-        dw = max(abs(x - y) for x, y in zip(old.info["omega"], new.info["omega"]))
-        out["final_q_diff"], out["final_omega_diff"] = dq, dw
-        out["steps"] = new.info["steps"]
-        for _ in range(2):  # warm both
-            old.run()
-            new.run()
-        out.update(paired(old.run, new.run, pairs))
-        # variant (hint, no target): the carrier alone, no carried body
-        out["rigid"] = paired(lambda: old.run("rigid"), lambda: new.run("rigid"), max(5, pairs // 2))
-    except (OSError, RuntimeError, ValueError) as e:
-        out["skipped"] = f"worker error: {e}"
-    finally:
-        for w in (old, new):
-            if w is not None:
-                w.close()
+        finally:
+            for w in (old, new):
+                if w is not None:
+                    w.close()
+    out.update(pair_stats(a_all, b_all))
+    out["generations"] = gens
+    out["rigid"] = pair_stats(ra_all, rb_all)
     return out
 
 

@@ -102,7 +102,7 @@ impl CarriedBody for Wrapped {
         "ring"
     }
     fn law(&self) -> Option<&Law> {
-        Some(&self.ring.law)
+        self.ring.law()
     }
     fn progress(&self, t: f64) -> f64 {
         self.ring.progress(t)

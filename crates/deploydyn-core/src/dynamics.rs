@@ -24,8 +24,8 @@ pub const STATE_DIM: usize = 7;
 /// is then checked against the impulse integrated alongside the attitude (torqued runs).
 pub const STATE_DIM_IMPULSE: usize = 10;
 
-/// How often (in right-hand-side calls) the cancellation flag is read.
-const CANCEL_CHECK_EVERY: u64 = 4096;
+/// How often (in integration steps) the cancellation flag is read.
+const CANCEL_CHECK_EVERY: u64 = 1024;
 
 /// External torque about C in B axes [N m]; the hook for gravity gradient, control, etc.
 pub trait TorqueModel: Send + Sync {
@@ -91,7 +91,7 @@ pub struct AttitudeDynamics<P: MassPropsProvider> {
     pub norm_gain_per_s: f64,
     /// External torques about C (they add up; none = torque-free).
     pub torques: Vec<TorqueTerm>,
-    /// Set from another thread to stop the run (checked every few thousand evaluations).
+    /// Set from another thread to stop the run (checked every 1024 integration steps).
     pub cancel: Option<Arc<AtomicBool>>,
     calls: u64,
     cache: PropsCache,
@@ -132,7 +132,7 @@ impl<P: MassPropsProvider> AttitudeDynamics<P> {
     }
 
     /// Index of the cache slot holding the properties at `t_s`, evaluating them on a miss.
-    #[inline]
+    #[inline(always)]
     fn cached_slot(&mut self, t_s: f64) -> Result<usize, CoreError> {
         let c = &mut self.cache;
         if c.t[0] == t_s || (c.fixed && c.evals > 0) {
@@ -194,15 +194,27 @@ impl<P: MassPropsProvider> AttitudeDynamics<P> {
         m
     }
 
-    /// The attitude part of the right-hand side; returns the torque in B.
+    /// `Err(Cancelled)` when the cancellation flag is set (read every [`CANCEL_CHECK_EVERY`]
+    /// calls: one per integration step).
     #[inline]
-    fn attitude_rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<Vector3<f64>, CoreError> {
+    fn poll_cancel(&mut self) -> Result<(), CoreError> {
         if let Some(flag) = &self.cancel {
             self.calls = self.calls.wrapping_add(1);
             if self.calls.is_multiple_of(CANCEL_CHECK_EVERY) && flag.load(Ordering::Relaxed) {
                 return Err(CoreError::Cancelled);
             }
         }
+        Ok(())
+    }
+
+    /// The attitude part of the right-hand side; returns the torque in B.
+    #[inline]
+    fn attitude_rhs<const N: usize>(
+        &mut self,
+        t: f64,
+        y: &[f64; N],
+        dy: &mut [f64; N],
+    ) -> Result<Vector3<f64>, CoreError> {
         let slot = self.cached_slot(t)?;
         let p = &self.cache.p[slot];
         let q: Quat = [y[0], y[1], y[2], y[3]];
@@ -252,6 +264,12 @@ impl<P: MassPropsProvider> OdeSystem<STATE_DIM> for AttitudeDynamics<P> {
     fn rhs(&mut self, t: f64, y: &[f64; STATE_DIM], dy: &mut [f64; STATE_DIM]) -> Result<(), CoreError> {
         self.attitude_rhs(t, y, dy).map(|_| ())
     }
+
+    /// Reads the cancellation flag every [`CANCEL_CHECK_EVERY`] steps.
+    #[inline]
+    fn poll(&mut self) -> Result<(), CoreError> {
+        self.poll_cancel()
+    }
 }
 
 /// With the external angular impulse carried in body axes: `P_B = C_BN ∫₀ᵗ m_N dt` obeys
@@ -276,6 +294,12 @@ impl<P: MassPropsProvider> OdeSystem<STATE_DIM_IMPULSE> for AttitudeDynamics<P> 
         dy[8] = dp.y;
         dy[9] = dp.z;
         Ok(())
+    }
+
+    /// Reads the cancellation flag every [`CANCEL_CHECK_EVERY`] steps.
+    #[inline]
+    fn poll(&mut self) -> Result<(), CoreError> {
+        self.poll_cancel()
     }
 }
 

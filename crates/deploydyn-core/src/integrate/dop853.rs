@@ -580,6 +580,7 @@ where
         if stats.steps + stats.rejected >= opts.max_steps {
             return Err(SolveError::MaxSteps { t, max_steps: opts.max_steps });
         }
+        sys.poll().map_err(|source| SolveError::Rhs { t, source })?;
         if h.is_nan() || h < opts.h_min || t + 0.1 * h <= t {
             return Err(SolveError::StepTooSmall { t, h, h_min: opts.h_min });
         }

@@ -17,6 +17,12 @@ pub trait OdeSystem<const N: usize> {
     type Error;
     /// Evaluate `dy = f(t, y)`.
     fn rhs(&mut self, t: f64, y: &[f64; N], dy: &mut [f64; N]) -> Result<(), Self::Error>;
+    /// Called once per step, before it: an `Err` stops the integration (for example a
+    /// cancellation request). Kept out of [`OdeSystem::rhs`] so the evaluations stay lean.
+    #[inline]
+    fn poll(&mut self) -> Result<(), Self::Error> {
+        Ok(())
+    }
 }
 
 /// Counters reported by every integrator.

@@ -52,6 +52,7 @@ where
             let tm = t + 0.5 * hi;
             let te = if k + 1 == n { tb } else { ta + (k + 1) as f64 * hi };
             let err = |source| SolveError::Rhs { t, source };
+            sys.poll().map_err(err)?;
             sys.rhs(t, &y, &mut k1).map_err(err)?;
             for i in 0..N {
                 tmp[i] = y[i] + 0.5 * hi * k1[i];

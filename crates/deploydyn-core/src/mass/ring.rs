@@ -19,7 +19,7 @@
 //! spiral carries that momentum because its outer end stays at A while it turns, and we add its
 //! moment about C1, `μṡ r_L (0, −a_z, a_y)`, to `K_r^{C1}` (eq. 23 omits it; docs/model.md).
 
-use super::law::{Law, RampLaw, RampShape};
+use super::law::{DrumLaw, Law, RampLaw, RampShape};
 use super::tape::{hollow_cylinder_moments, paid_out, TapeSpiral};
 use super::{CarriedBody, DeploymentState, MassProps, MassPropsProvider};
 use crate::error::CoreError;
@@ -81,8 +81,12 @@ pub struct RingAntenna {
     f_a_m: f64,
     /// Total drum turn `Ψ = φ_A − φ_B − 2π` [rad].
     pub total_turn_rad: f64,
-    /// The programme of the drum angle (ψ = law.coordinate(t, Ψ)).
-    pub law: Law,
+    /// The programme of the drum angle (ψ = law.coordinate(t, Ψ)); read it through
+    /// [`CarriedBody::law`], change it by building a new ring ([`RingAntenna::with_law`]).
+    pub(crate) law: Law,
+    /// The three-phase law with Ψ bound, when `law` is one: the drum angle then costs no
+    /// dispatch (the same arithmetic as `law.coordinate(t, Ψ)`).
+    drum: Option<DrumLaw>,
 }
 
 /// Internal ring quantities at one time, with exact derivatives.
@@ -141,6 +145,10 @@ impl RingAntenna {
             tape_length_m: length,
             f_a_m: sp.f_a_m,
             total_turn_rad: total_turn,
+            drum: match &law {
+                Law::Ramp(r) => Some(r.drum(total_turn)),
+                _ => None,
+            },
             law,
         })
     }
@@ -153,7 +161,11 @@ impl RingAntenna {
     /// Ring quantities at `t_s` from the drum angle law.
     #[inline]
     pub fn state(&self, t_s: f64) -> RingState {
-        self.state_from_psi(self.law.coordinate(t_s, self.total_turn_rad))
+        let psi = match &self.drum {
+            Some(d) => d.psi(t_s),
+            None => self.law.coordinate(t_s, self.total_turn_rad),
+        };
+        self.state_from_psi(psi)
     }
 
     /// Ring quantities for a given drum-angle jet `(ψ, ψ̇, ψ̈)`.
@@ -233,6 +245,7 @@ impl MassPropsProvider for RingAntenna {
     fn mass_props(&self, t_s: f64) -> MassProps {
         self.props_from_state(&self.state(t_s))
     }
+
     fn breakpoints_s(&self) -> Vec<f64> {
         self.law.breakpoints_s()
     }
