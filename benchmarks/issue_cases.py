@@ -334,7 +334,7 @@ def case_i11a(smoke: bool) -> dict[str, Any]:
 
 
 def case_i11b(smoke: bool) -> dict[str, Any]:
-    sc = capture(2 * 5801.23 if smoke else None)
+    sc = capture(11640.0 if smoke else None)
     runs = 3 if smoke else 9
     eng, s = [], {}
     for _ in range(runs):
@@ -351,7 +351,7 @@ def case_i11b(smoke: bool) -> dict[str, Any]:
 def _smoke_sweep_file(d: Path) -> Path:
     """A 4-run copy of capture_sweep.toml over 2 orbits (smoke mode)."""
     base = d / "capture_base.toml"
-    base.write_text(CAPTURE.read_text(encoding="utf-8").replace("t_end_s = 116025.0", "t_end_s = 11602.46"),
+    base.write_text(CAPTURE.read_text(encoding="utf-8").replace("t_end_s = 116040.0", "t_end_s = 11640.0"),
                     encoding="utf-8")
     f = d / "capture_sweep_smoke.toml"
     f.write_text('base = "capture_base.toml"\n[sampling]\nmode = "grid"\n[vary]\n'

@@ -174,6 +174,32 @@ def test_bad_scenario_files_are_refused(tmp_path, text, fragments):
     assert not out.exists() and debris(tmp_path) == []
 
 
+@pytest.mark.parametrize(
+    ("t_end", "step", "fragments"),
+    [
+        ("1.0", "0.3", ["0.3 does not divide simulation.t_end_s = 1.0", "0.25 or 0.333333333333 s",
+                        "t_end_s = 0.9 or 1.2 s"]),
+        ("300", "7", ["7.0 does not divide simulation.t_end_s = 300.0", "t_end_s = 294.0 or 301.0 s"]),
+    ],
+)
+def test_output_step_not_dividing_t_end_is_refused(tmp_path, t_end, step, fragments):
+    """issue 13: an output step that does not divide t_end is refused (one line, exit 2, nothing
+    written) rather than ending on a short interval; the message offers steps and end times that
+    fit. A dividing step runs: 1.2 s in steps of 0.3 gives 5 rows, the last exactly at 1.2."""
+    out = tmp_path / "out" / "run"
+    args = ["--set", f"simulation.t_end_s={t_end}", "--set", f"simulation.output_step_s={step}"]
+    proc = run_cli("run", *args, "--out", str(out), cwd=tmp_path)
+    assert_usage_error(proc, "simulation.output_step_s", *fragments)
+    assert not (tmp_path / "out").exists()
+    with pytest.raises(dd.ConfigError) as info:
+        dd.Scenario.paper().with_changes({"simulation.t_end_s": float(t_end), "simulation.output_step_s": float(step)})
+    assert info.value.key == "simulation.output_step_s"
+    rigid = {"antenna": None, "deployment": None, "simulation.t_end_s": 1.2, "simulation.output_step_s": 0.3}
+    r = dd.simulate(dd.Scenario.paper().with_changes(rigid))
+    assert len(r) == 5 and r["t_s"][-1] == 1.2
+    assert np.allclose(r["t_s"], [0.0, 0.3, 0.6, 0.9, 1.2], rtol=0, atol=1e-15)
+
+
 def test_missing_out_is_a_usage_error():
     assert_usage_error(run_cli("run"), "--out")
 

@@ -38,7 +38,7 @@ def boom() -> dd.Result:
 
 @pytest.fixture(scope="module")
 def boom_gg() -> dd.Result:
-    return _run("gg_boom_capture", **{"simulation.t_end_s": 2 * 5801.23, "simulation.output_step_s": 120.0})
+    return _run("gg_boom_capture", **{"simulation.t_end_s": 11640.0, "simulation.output_step_s": 120.0})
 
 
 def _progress_lines(fig: Any) -> list[str]:

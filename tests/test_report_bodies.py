@@ -79,7 +79,7 @@ def boom() -> dd.Result:
 @pytest.fixture(scope="module")
 def boom_gg() -> dd.Result:
     """gg_boom_capture over two orbits."""
-    return _run("gg_boom_capture", **{"simulation.t_end_s": 2 * 5801.23})
+    return _run("gg_boom_capture", **{"simulation.t_end_s": 11640.0})
 
 
 @pytest.fixture(scope="module")

@@ -333,7 +333,7 @@ def bodies_report_files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, P
         "panels_then_ring": {
             "simulation.output_step_s": 1.0, "bodies.panel_px.size_m": [0.4, 0.5], "bodies.panel_mx.size_m": [0.4, 0.5],
         },
-        "gg_boom_capture": {"simulation.t_end_s": 2 * 5801.23},
+        "gg_boom_capture": {"simulation.t_end_s": 11640.0},
     }  # fmt: skip
     out = {}
     for name, changes in cases.items():

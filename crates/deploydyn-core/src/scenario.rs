@@ -284,6 +284,11 @@ impl Method {
 /// Relative slack when counting output intervals (0.1 into 300 gives 3000, not 3001).
 const GRID_SLACK: f64 = 1e-9;
 
+/// `v` rounded to 12 significant digits (for suggested values in messages: 3 × 0.3 reads 0.9).
+fn round12(v: f64) -> f64 {
+    format!("{v:.11e}").parse().unwrap_or(v)
+}
+
 /// Default limit on the number of output rows of one run.
 pub const DEFAULT_MAX_ROWS: u64 = 10_000_000;
 /// Limit on the number of fixed steps of one RK4 run.
@@ -469,7 +474,7 @@ impl ScenarioSpec {
         }
     }
 
-    /// Output times `0, Δ, 2Δ, …, t_end` (the last interval may be shorter).
+    /// Output times `0, Δ, 2Δ, …, t_end` (Δ divides t_end, [`ScenarioSpec::check`]; the last row is t_end itself).
     pub fn output_times(&self) -> Vec<f64> {
         let n = self.n_output_rows() as usize;
         let dt = self.simulation.output_step_s;
@@ -619,6 +624,30 @@ impl ScenarioSpec {
                 fmt_val(s.output_step_s),
                 format!("exceeds simulation.t_end_s ({})", fmt_val(s.t_end_s)),
                 format!("0 < output_step_s <= {} s", fmt_val(s.t_end_s)),
+            ));
+        }
+        // Rows are at k·Δ and the run ends on the last one: Δ must divide t_end (to 1e-9 of a
+        // step). A short last interval would put a row at t_end off the grid and leave times such
+        // as 3 × 0.3 = 0.8999999999999999 beside it; we reject instead of rounding, so every
+        // row is at k·Δ exactly as computed (and the paper's columns stay those of 0.1).
+        let r = s.t_end_s / s.output_step_s;
+        if (r - r.round()).abs() > GRID_SLACK * r.max(1.0) {
+            let (lo, hi) = (r.floor().max(1.0), r.ceil());
+            return Err(CoreError::config(
+                "simulation.output_step_s",
+                fmt_val(s.output_step_s),
+                format!(
+                    "does not divide simulation.t_end_s = {} ({} output intervals)",
+                    fmt_val(s.t_end_s),
+                    schema::fmt_g4(r)
+                ),
+                format!(
+                    "a divisor of t_end_s such as {} or {} s, or t_end_s = {} or {} s",
+                    fmt_val(round12(s.t_end_s / hi)),
+                    fmt_val(round12(s.t_end_s / lo)),
+                    fmt_val(round12(lo * s.output_step_s)),
+                    fmt_val(round12(hi * s.output_step_s))
+                ),
             ));
         }
         if !(s.step_s <= s.output_step_s) {

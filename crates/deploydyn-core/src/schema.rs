@@ -333,7 +333,9 @@ pub const KEYS: &[KeyDoc] = &[
         .extra("<= simulation.output_step_s, >= 1e-12 x t_end_s"),
     k("simulation.rtol", Float, "", "DOP853 relative tolerance").gt(0.0).le(1.0),
     k("simulation.atol", Float, "", "DOP853 absolute tolerance").gt(0.0),
-    k("simulation.output_step_s", Float, "s", "output sampling interval").gt(0.0).extra("<= simulation.t_end_s"),
+    k("simulation.output_step_s", Float, "s", "output sampling interval")
+        .gt(0.0)
+        .extra("<= simulation.t_end_s, dividing it"),
     k("simulation.max_step_s", Float, "s", "DOP853 maximum step").gt(0.0).extra(">= 1e-12 x t_end_s"),
     k("simulation.norm_gain_per_s", Float, "1/s", "quaternion norm-correction gain k")
         .ge(0.0)

@@ -577,7 +577,8 @@ fn gravity_gradient_summary() {
         s.initial.rate_rel_orbital_rad_s = [2e-5, 2e-5, 2e-5];
         s.simulation.method = Method::Dop853;
         s.simulation.t_end_s = 3.0 * std::f64::consts::TAU / s.orbit().rate_rad_s;
-        s.simulation.output_step_s = 60.0;
+        // about a minute, dividing three orbits (the output step must divide t_end)
+        s.simulation.output_step_s = s.simulation.t_end_s / (s.simulation.t_end_s / 60.0).ceil();
         s.simulation.step_s = 1e-3;
         s
     };
