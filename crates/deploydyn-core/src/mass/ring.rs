@@ -183,6 +183,7 @@ impl RingAntenna {
     }
 
     /// Mass properties of the tape for a given ring state.
+    #[inline(always)]
     pub fn props_from_state(&self, st: &RingState) -> MassProps {
         let p = &self.params;
         let (ax, ay, az) = (p.drum_center_m.x, p.drum_center_m.y, p.drum_center_m.z);
