@@ -7,7 +7,7 @@
 //! MODE contains any of `py` (the options the Python binding passes: a cancel flag and a
 //! progress counter), `thr` (each run on a fresh thread, as the binding does), `gg` (gravity
 //! gradient on), `dop` (DOP853 rtol 1e-10 over 900 s, the design benchmark's setting); N runs.
-//! Prints the fastest and the median engine time (`summary.engine_wall_s`).
+//! An optional third argument is a scenario as JSON to run instead of the paper's. Prints the fastest and the median engine time (`summary.engine_wall_s`).
 use deploydyn_core::scenario::ScenarioSpec;
 use deploydyn_core::sim::{run_opts, RunOptions};
 use std::sync::atomic::{AtomicBool, AtomicU64};
@@ -15,7 +15,11 @@ use std::sync::Arc;
 fn main() {
     let mode = std::env::args().nth(1).unwrap_or_default();
     let n: usize = std::env::args().nth(2).map(|s| s.parse().unwrap()).unwrap_or(20);
-    let mut s = ScenarioSpec::paper();
+    // A third argument names a scenario as JSON (e.g. from `Scenario.to_json()`) to run instead.
+    let mut s = match std::env::args().nth(3) {
+        Some(path) => ScenarioSpec::from_json(&std::fs::read_to_string(path).unwrap()).unwrap(),
+        None => ScenarioSpec::paper(),
+    };
     s.torque.gravity_gradient = mode.contains("gg");
     if mode.contains("dop") {
         s.simulation.method = deploydyn_core::scenario::Method::Dop853;

@@ -245,22 +245,27 @@ impl MassPropsProvider for Bodies {
             let k = self.events.partition_point(|&e| e < t_s);
             if self.events.get(k) != Some(&t_s) {
                 let ph = &self.phases[k];
+                // Summed in place (IEEE addition commutes, so b + rest is rest + b bit for bit).
                 let mut it = ph.active.iter();
-                let mut acc = match (ph.rest, it.next()) {
-                    (Some(r), Some(&i)) => r.add(&self.items[i].body.mass_props(t_s)),
-                    (Some(r), None) => r,
-                    (None, Some(&i)) => self.items[i].body.mass_props(t_s),
-                    (None, None) => MassProps::zero(),
+                let mut acc = match it.next() {
+                    Some(&i) => {
+                        let mut a = self.items[i].body.mass_props(t_s);
+                        if let Some(r) = &ph.rest {
+                            a.add_assign(r);
+                        }
+                        a
+                    }
+                    None => ph.rest.unwrap_or_else(MassProps::zero),
                 };
                 for &i in it {
-                    acc = acc.add(&self.items[i].body.mass_props(t_s));
+                    acc.add_assign(&self.items[i].body.mass_props(t_s));
                 }
                 return acc;
             }
         }
         let mut acc = self.body_props(0, t_s);
         for i in 1..n {
-            acc = acc.add(&self.body_props(i, t_s));
+            acc.add_assign(&self.body_props(i, t_s));
         }
         acc
     }

@@ -60,6 +60,19 @@ impl MassProps {
         }
     }
 
+    /// `self += o` component by component (the same sums as [`MassProps::add`], in place).
+    #[inline]
+    pub fn add_assign(&mut self, o: &MassProps) {
+        self.mass_kg += o.mass_kg;
+        self.first_moment_kgm += o.first_moment_kgm;
+        self.first_moment_dot_kgm_s += o.first_moment_dot_kgm_s;
+        self.first_moment_ddot_kgm_s2 += o.first_moment_ddot_kgm_s2;
+        self.inertia_kgm2 += o.inertia_kgm2;
+        self.inertia_dot_kgm2_s += o.inertia_dot_kgm2_s;
+        self.h_rel_kgm2_s += o.h_rel_kgm2_s;
+        self.h_rel_dot_kgm2_s2 += o.h_rel_dot_kgm2_s2;
+    }
+
     /// Sum of two bodies' properties (all quantities are additive about the same point).
     pub fn add(&self, o: &MassProps) -> MassProps {
         MassProps {
