@@ -12,6 +12,16 @@ its validation (:class:`Scenario`, :class:`ConfigError`), the API (:func:`simula
 
 from __future__ import annotations
 
+import sys as _sys
+
+if _sys.argv[:1] == ["-m"] or _sys.argv[0].endswith(("/deploydyn", "\\deploydyn.exe")):
+    # Run as the command (``python -m deploydyn``: Python documents argv[0] as "-m" while the
+    # module is being located; or the console script): until cli.main installs its handlers, a
+    # Ctrl-C is one line and exit 130, not a traceback out of the import machinery.
+    from ._startsig import install as _install
+
+    _install()
+
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # pragma: no cover
