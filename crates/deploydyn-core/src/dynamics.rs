@@ -215,6 +215,19 @@ impl<P: MassPropsProvider> AttitudeDynamics<P> {
         y: &[f64; N],
         dy: &mut [f64; N],
     ) -> Result<Vector3<f64>, CoreError> {
+        self.attitude_rhs_body(t, y, dy)
+    }
+
+    /// The body of [`Self::attitude_rhs`], always inlined: the torqued right-hand side calls it
+    /// directly so that it compiles into the AVX2 build of the RK4 loop (`sim::rk4_avx2`); the
+    /// torque-free one keeps the inlining it had.
+    #[inline(always)]
+    fn attitude_rhs_body<const N: usize>(
+        &mut self,
+        t: f64,
+        y: &[f64; N],
+        dy: &mut [f64; N],
+    ) -> Result<Vector3<f64>, CoreError> {
         let slot = self.cached_slot(t)?;
         let p = &self.cache.p[slot];
         let q: Quat = [y[0], y[1], y[2], y[3]];
@@ -279,14 +292,14 @@ impl<P: MassPropsProvider> OdeSystem<STATE_DIM> for AttitudeDynamics<P> {
 impl<P: MassPropsProvider> OdeSystem<STATE_DIM_IMPULSE> for AttitudeDynamics<P> {
     type Error = CoreError;
 
-    #[inline]
+    #[inline(always)]
     fn rhs(
         &mut self,
         t: f64,
         y: &[f64; STATE_DIM_IMPULSE],
         dy: &mut [f64; STATE_DIM_IMPULSE],
     ) -> Result<(), CoreError> {
-        let m_b = self.attitude_rhs(t, y, dy)?;
+        let m_b = self.attitude_rhs_body(t, y, dy)?;
         let w = Vector3::new(y[4], y[5], y[6]);
         let p = Vector3::new(y[7], y[8], y[9]);
         let dp = m_b - w.cross(&p);

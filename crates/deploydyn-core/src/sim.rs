@@ -321,6 +321,9 @@ pub struct RunOptions {
     pub massprops: bool,
     /// Updated with the time of each output row (`f64::to_bits`), for progress displays.
     pub progress: Option<Arc<AtomicU64>>,
+    /// Allow the AVX2 build of the torqued RK4 loop when the CPU has AVX2 (`DEPLOYDYN_NO_SIMD`
+    /// in the environment also turns it off). The results are bit-identical either way.
+    pub simd: bool,
 }
 
 impl Default for RunOptions {
@@ -331,6 +334,7 @@ impl Default for RunOptions {
             cancel: None,
             massprops: false,
             progress: None,
+            simd: true,
         }
     }
 }
@@ -855,13 +859,14 @@ fn solve<P: MassPropsProvider>(
     let r = if with_impulse {
         let mut y = [0.0; STATE_DIM_IMPULSE];
         y[..STATE_DIM].copy_from_slice(&y0);
-        integrate::<STATE_DIM_IMPULSE, P>(&mut sys, y, method, s, times, breakpoints, obs)
+        integrate::<STATE_DIM_IMPULSE, P>(&mut sys, y, method, s, times, breakpoints, obs, opts.simd)
     } else {
-        integrate::<STATE_DIM, P>(&mut sys, y0, method, s, times, breakpoints, obs)
+        integrate::<STATE_DIM, P>(&mut sys, y0, method, s, times, breakpoints, obs, opts.simd)
     };
     (r, sys.props_evals())
 }
 
+#[allow(clippy::too_many_arguments)]
 fn integrate<const N: usize, P: MassPropsProvider>(
     sys: &mut AttitudeDynamics<P>,
     y0: [f64; N],
@@ -870,11 +875,20 @@ fn integrate<const N: usize, P: MassPropsProvider>(
     times: &[f64],
     breakpoints: &[f64],
     obs: &mut Observer,
+    simd: bool,
 ) -> Result<SolveStats, SolveError<CoreError>>
 where
     AttitudeDynamics<P>: OdeSystem<N, Error = CoreError>,
 {
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = simd;
     match method {
+        #[cfg(target_arch = "x86_64")]
+        Method::Rk4 if N == STATE_DIM_IMPULSE && simd && simd_allowed() && std::is_x86_feature_detected!("avx2") => {
+            // SAFETY: the CPU supports AVX2 (checked just above), the only requirement of
+            // `rk4_avx2`.
+            unsafe { rk4_avx2(sys, y0, s.step_s, times, obs) }
+        }
         Method::Rk4 => rk4(sys, y0, s.step_s, times, |t, y| obs.observe(t, y)),
         Method::Dop853 => {
             let opts = Dop853Options {
@@ -889,6 +903,32 @@ where
             dop853(sys, y0, times, breakpoints, &opts, |t, y| obs.observe(t, y))
         }
     }
+}
+
+/// False when `DEPLOYDYN_NO_SIMD` is set (to rule the AVX2 build of the torqued RK4 loop out).
+#[cfg(target_arch = "x86_64")]
+fn simd_allowed() -> bool {
+    std::env::var_os("DEPLOYDYN_NO_SIMD").is_none()
+}
+
+/// RK4 over the torqued state (attitude + impulse) compiled for AVX2. The three-operand
+/// encodings shorten the gravity-gradient and impulse arithmetic of the right-hand side (about 100
+/// instructions per call in baseline SSE2); the mass-property functions it calls stay baseline.
+/// No FMA and no reassociation: the same IEEE operations in the same order, so the results are
+/// bit-identical to the baseline loop (test `torqued_rk4_simd_is_bit_identical`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn rk4_avx2<const N: usize, P: MassPropsProvider>(
+    sys: &mut AttitudeDynamics<P>,
+    y0: [f64; N],
+    h: f64,
+    times: &[f64],
+    obs: &mut Observer,
+) -> Result<SolveStats, SolveError<CoreError>>
+where
+    AttitudeDynamics<P>: OdeSystem<N, Error = CoreError>,
+{
+    rk4(sys, y0, h, times, |t, y| obs.observe(t, y))
 }
 
 /// Run many scenarios in parallel on `threads` worker threads (0 = all cores). Each entry is

@@ -183,6 +183,7 @@ fn simulate<'py>(
         cancel: Some(cancel.clone()),
         massprops,
         progress: Some(t_now.clone()),
+        ..RunOptions::default()
     };
     let spec = spec_json.to_string();
     // `progress(t_s)` is called on the calling thread every 50 ms while the run goes on.
@@ -212,7 +213,14 @@ fn simulate_batch<'py>(
     let cpus = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
     let threads = threads.min(cpus);
     let cancel = Arc::new(AtomicBool::new(false));
-    let opts = RunOptions { keep_rows: full, max_rows, cancel: Some(cancel.clone()), massprops: false, progress: None };
+    let opts = RunOptions {
+        keep_rows: full,
+        max_rows,
+        cancel: Some(cancel.clone()),
+        massprops: false,
+        progress: None,
+        ..RunOptions::default()
+    };
     let results = interruptible(
         py,
         cancel,

@@ -19,6 +19,7 @@ pub fn steps_for_interval(span: f64, h: f64) -> u64 {
 
 /// Integrate `sys` from `output_times[0]` through every output time with fixed steps of at most
 /// `h`, calling `on_output(t, y)` at each output time (including the first).
+#[inline(always)] // so that a caller compiled with more target features gets the loop too
 pub fn rk4<const N: usize, S, F>(
     sys: &mut S,
     y0: [f64; N],
