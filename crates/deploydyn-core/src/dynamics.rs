@@ -207,22 +207,11 @@ impl<P: MassPropsProvider> AttitudeDynamics<P> {
         Ok(())
     }
 
-    /// The attitude part of the right-hand side; returns the torque in B.
-    #[inline]
-    fn attitude_rhs<const N: usize>(
-        &mut self,
-        t: f64,
-        y: &[f64; N],
-        dy: &mut [f64; N],
-    ) -> Result<Vector3<f64>, CoreError> {
-        self.attitude_rhs_body(t, y, dy)
-    }
-
-    /// The body of [`Self::attitude_rhs`], always inlined: the torqued right-hand side calls it
-    /// directly so that it compiles into the AVX2 build of the RK4 loop (`sim::rk4_avx2`); the
-    /// torque-free one keeps the inlining it had.
+    /// The attitude part of the right-hand side; returns the torque in B. Always inlined into
+    /// both right-hand sides, so that it compiles into the AVX2 build of the RK4 loop
+    /// (`sim::rk4_avx2`) as well as into the baseline one.
     #[inline(always)]
-    fn attitude_rhs_body<const N: usize>(
+    fn attitude_rhs<const N: usize>(
         &mut self,
         t: f64,
         y: &[f64; N],
@@ -273,7 +262,7 @@ impl<P: MassPropsProvider> AttitudeDynamics<P> {
 impl<P: MassPropsProvider> OdeSystem<STATE_DIM> for AttitudeDynamics<P> {
     type Error = CoreError;
 
-    #[inline]
+    #[inline(always)]
     fn rhs(&mut self, t: f64, y: &[f64; STATE_DIM], dy: &mut [f64; STATE_DIM]) -> Result<(), CoreError> {
         self.attitude_rhs(t, y, dy).map(|_| ())
     }
@@ -299,7 +288,7 @@ impl<P: MassPropsProvider> OdeSystem<STATE_DIM_IMPULSE> for AttitudeDynamics<P> 
         y: &[f64; STATE_DIM_IMPULSE],
         dy: &mut [f64; STATE_DIM_IMPULSE],
     ) -> Result<(), CoreError> {
-        let m_b = self.attitude_rhs_body(t, y, dy)?;
+        let m_b = self.attitude_rhs(t, y, dy)?;
         let w = Vector3::new(y[4], y[5], y[6]);
         let p = Vector3::new(y[7], y[8], y[9]);
         let dp = m_b - w.cross(&p);

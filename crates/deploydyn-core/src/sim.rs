@@ -321,7 +321,7 @@ pub struct RunOptions {
     pub massprops: bool,
     /// Updated with the time of each output row (`f64::to_bits`), for progress displays.
     pub progress: Option<Arc<AtomicU64>>,
-    /// Allow the AVX2 build of the torqued RK4 loop when the CPU has AVX2 (`DEPLOYDYN_NO_SIMD`
+    /// Allow the AVX2 build of the RK4 loop when the CPU has AVX2 (`DEPLOYDYN_NO_SIMD`
     /// in the environment also turns it off). The results are bit-identical either way.
     pub simd: bool,
 }
@@ -884,7 +884,7 @@ where
     let _ = simd;
     match method {
         #[cfg(target_arch = "x86_64")]
-        Method::Rk4 if N == STATE_DIM_IMPULSE && simd && simd_allowed() && std::is_x86_feature_detected!("avx2") => {
+        Method::Rk4 if simd && simd_allowed() && std::is_x86_feature_detected!("avx2") => {
             // SAFETY: the CPU supports AVX2 (checked just above), the only requirement of
             // `rk4_avx2`.
             unsafe { rk4_avx2(sys, y0, s.step_s, times, obs) }
@@ -905,17 +905,18 @@ where
     }
 }
 
-/// False when `DEPLOYDYN_NO_SIMD` is set (to rule the AVX2 build of the torqued RK4 loop out).
+/// False when `DEPLOYDYN_NO_SIMD` is set (to rule the AVX2 build of the RK4 loop out).
 #[cfg(target_arch = "x86_64")]
 fn simd_allowed() -> bool {
     std::env::var_os("DEPLOYDYN_NO_SIMD").is_none()
 }
 
-/// RK4 over the torqued state (attitude + impulse) compiled for AVX2. The three-operand
-/// encodings shorten the gravity-gradient and impulse arithmetic of the right-hand side (about 100
-/// instructions per call in baseline SSE2); the mass-property functions it calls stay baseline.
-/// No FMA and no reassociation: the same IEEE operations in the same order, so the results are
-/// bit-identical to the baseline loop (test `torqued_rk4_simd_is_bit_identical`).
+/// The RK4 loop (attitude state, with or without the impulse) compiled for AVX2, with the
+/// right-hand side inlined. The three-operand encodings shorten its arithmetic (the
+/// gravity-gradient torque and the impulse cost about 100 instructions per call in baseline
+/// SSE2); the mass-property functions it calls stay baseline. No FMA and no reassociation: the
+/// same IEEE operations in the same order, so the results are bit-identical to the baseline loop
+/// (test `rk4_simd_is_bit_identical`; the paper's 27 columns still equal 0.1's).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn rk4_avx2<const N: usize, P: MassPropsProvider>(

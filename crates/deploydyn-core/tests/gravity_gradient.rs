@@ -433,24 +433,28 @@ fn bench_torque_cost_per_rhs_call() {
     );
 }
 
-/// The torqued RK4 loop's AVX2 build (used when the CPU has AVX2) gives the same bits as the
-/// baseline loop: the paper with gravity gradient and a constant body torque, RK4 1 ms, 40 s
-/// (through the ramp), every column of every row and the summary's maxima compared bit for bit.
-/// Tolerance: none. On a CPU without AVX2 both runs take the baseline loop (the test then only
-/// checks determinism).
+/// The RK4 loop's AVX2 build (used when the CPU has AVX2) gives the same bits as the baseline
+/// loop, torque-free and with gravity gradient plus a constant body torque: the paper, RK4 1 ms,
+/// 40 s (through the ramp), every column of every row and the summary's momentum figure compared
+/// bit for bit. Tolerance: none. On a CPU without AVX2 both runs take the baseline loop (the test
+/// then only checks determinism).
 #[test]
-fn torqued_rk4_simd_is_bit_identical() {
+fn rk4_simd_is_bit_identical() {
     use deploydyn_core::scenario::ScenarioSpec;
     use deploydyn_core::sim::{run_opts, RunOptions};
-    let mut s = ScenarioSpec::paper();
-    s.torque.gravity_gradient = true;
-    s.torque.constant_body_nm = [1e-4, -2e-4, 5e-5];
-    s.simulation.t_end_s = 40.0;
-    let with = run_opts(&s, &RunOptions { simd: true, ..RunOptions::default() }).unwrap();
-    let without = run_opts(&s, &RunOptions { simd: false, ..RunOptions::default() }).unwrap();
-    assert_eq!(with.columns, without.columns);
-    assert_eq!(with.data.len(), without.data.len());
-    let differing = with.data.iter().zip(&without.data).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
-    assert_eq!(differing, 0, "{differing} values differ between the AVX2 and the baseline loop");
-    assert_eq!(with.summary.max_dkn_kgm2_s.to_bits(), without.summary.max_dkn_kgm2_s.to_bits());
+    for torqued in [false, true] {
+        let mut s = ScenarioSpec::paper();
+        if torqued {
+            s.torque.gravity_gradient = true;
+            s.torque.constant_body_nm = [1e-4, -2e-4, 5e-5];
+        }
+        s.simulation.t_end_s = 40.0;
+        let with = run_opts(&s, &RunOptions { simd: true, ..RunOptions::default() }).unwrap();
+        let without = run_opts(&s, &RunOptions { simd: false, ..RunOptions::default() }).unwrap();
+        assert_eq!(with.columns, without.columns);
+        assert_eq!(with.data.len(), without.data.len());
+        let differing = with.data.iter().zip(&without.data).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
+        assert_eq!(differing, 0, "torqued {torqued}: {differing} values differ between the AVX2 and the baseline loop");
+        assert_eq!(with.summary.max_dkn_kgm2_s.to_bits(), without.summary.max_dkn_kgm2_s.to_bits());
+    }
 }
