@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import sys as _sys
 
-if _sys.argv[:1] == ["-m"] or _sys.argv[0].endswith(("/deploydyn", "\\deploydyn.exe")):
+_argv0 = (getattr(_sys, "argv", None) or [""])[0]  # an embedding interpreter may have no argv
+if _argv0 == "-m" or _argv0.endswith(("/deploydyn", "\\deploydyn.exe")):
     # Run as the command (``python -m deploydyn``: Python documents argv[0] as "-m" while the
     # module is being located; or the console script): until cli.main installs its handlers, a
     # Ctrl-C is one line and exit 130, not a traceback out of the import machinery.

@@ -10,7 +10,27 @@ import numbers
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-__all__ = ["fmt_num", "fmt_value", "is_number", "short_repr", "suggest", "type_name"]
+__all__ = ["fmt_num", "fmt_value", "is_number", "nesting_depth", "short_repr", "suggest", "type_name"]
+
+
+def nesting_depth(data: Any, limit: int) -> int:
+    """Nesting depth of tables and arrays (a scalar is 1), counted without recursion and
+    stopping as soon as it exceeds ``limit``: the guard of scenario and sweep files."""
+    deepest = 0
+    stack: list[tuple[Any, int]] = [(data, 1)]
+    while stack:
+        v, d = stack.pop()
+        if isinstance(v, Mapping):
+            items: Any = v.values()
+        elif isinstance(v, list):
+            items = v
+        else:
+            continue
+        deepest = max(deepest, d)
+        if deepest > limit:
+            return deepest
+        stack.extend((x, d + 1) for x in items)
+    return deepest
 
 
 def suggest(name: str, candidates: Sequence[str]) -> str:

@@ -28,6 +28,7 @@ from typing import Any
 from . import keypath
 from ._util import fmt_num as _fmt_num
 from ._util import is_number as _is_number
+from ._util import nesting_depth as _nesting_depth
 from ._util import suggest as _suggest
 from ._util import type_name as _type_name
 from .errors import ConfigError
@@ -51,24 +52,6 @@ __all__ = [
 #: Largest scenario file read (16 MiB) and its deepest nesting of tables and arrays.
 MAX_FILE_BYTES = 16 * 1024 * 1024
 MAX_DEPTH = 32
-
-
-def _depth(data: Any) -> int:
-    """Nesting depth of tables and arrays, without recursion (stops past MAX_DEPTH)."""
-    deepest, stack = 0, [(data, 1)]
-    while stack:
-        v, d = stack.pop()
-        if isinstance(v, Mapping):
-            items = list(v.values())
-        elif isinstance(v, list):
-            items = v
-        else:
-            continue
-        deepest = max(deepest, d)
-        if deepest > MAX_DEPTH:
-            return deepest
-        stack.extend((x, d + 1) for x in items)
-    return deepest
 
 
 #: Default limit on the number of output rows of one run (``--max-rows`` / ``max_rows=``).
@@ -553,7 +536,7 @@ class Scenario:
             raise ConfigError(p, message=f"{p}: cannot read ({e.strerror or e})") from None
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
             raise ConfigError(p, message=f"{p}: invalid TOML ({e}); allowed: a scenario TOML file") from None
-        if data is None or _depth(data) > MAX_DEPTH:
+        if data is None or _nesting_depth(data, MAX_DEPTH) > MAX_DEPTH:
             raise ConfigError(
                 p,
                 message=f"{p}: nests tables or arrays deeper than {MAX_DEPTH} levels; allowed: at most "

@@ -39,7 +39,7 @@ import numpy as np
 
 from . import keypath
 from ._extras import need
-from ._util import fmt_value, is_number, suggest, type_name
+from ._util import fmt_value, is_number, nesting_depth, suggest, type_name
 from .config import Scenario
 from .errors import ConfigError, SweepError, SweepInterrupted
 from .ledger import PLAN_DEFAULTS, TIMESERIES_DIR, plan_record
@@ -86,25 +86,6 @@ def _bad(key: str, value: Any, problem: str, allowed: str = "") -> SweepError:
     return SweepError(key, value, problem, allowed)
 
 
-def _depth(data: Any, limit: int) -> int:
-    """Nesting depth of tables and arrays, counted without recursion, stopping past ``limit``."""
-    deepest = 0
-    stack: list[tuple[Any, int]] = [(data, 1)]
-    while stack:
-        v, d = stack.pop()
-        if isinstance(v, Mapping):
-            items: Iterable[Any] = v.values()
-        elif isinstance(v, list):
-            items = v
-        else:
-            continue
-        deepest = max(deepest, d)
-        if deepest > limit:
-            return deepest
-        stack.extend((x, d + 1) for x in items)
-    return deepest
-
-
 def _read_capped(p: str, what: str) -> bytes:
     """The bytes of a regular file of at most :data:`MAX_FILE_BYTES` (SweepError otherwise)."""
     import stat
@@ -139,7 +120,7 @@ def _loads(text: str, where: str) -> dict[str, Any]:
         raise SweepError(where, message=f"{where}: invalid TOML ({e}); allowed: a TOML sweep file") from None
     except RecursionError:
         data = None
-    if data is None or _depth(data, MAX_DEPTH) > MAX_DEPTH:
+    if data is None or nesting_depth(data, MAX_DEPTH) > MAX_DEPTH:
         raise SweepError(
             where,
             message=f"{where}: nests tables or arrays deeper than {MAX_DEPTH} levels; "
@@ -513,7 +494,7 @@ def _parse_base(value: Any, base_dir: str) -> tuple[Scenario, str]:
         raise SweepError("base", message=f"{where}: {p}: invalid TOML ({e}); allowed: a scenario TOML file") from None
     except RecursionError:
         data = None
-    if data is None or _depth(data, MAX_DEPTH) > MAX_DEPTH:
+    if data is None or nesting_depth(data, MAX_DEPTH) > MAX_DEPTH:
         raise SweepError(
             "base",
             message=f"{where}: {p}: nests tables or arrays deeper than {MAX_DEPTH} levels; "

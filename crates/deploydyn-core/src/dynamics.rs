@@ -93,7 +93,8 @@ pub struct AttitudeDynamics<P: MassPropsProvider> {
     pub torques: Vec<TorqueTerm>,
     /// Set from another thread to stop the run (checked every 1024 integration steps).
     pub cancel: Option<Arc<AtomicBool>>,
-    calls: u64,
+    /// Polls so far (one per integration step).
+    polls: u64,
     cache: PropsCache,
 }
 
@@ -109,7 +110,7 @@ impl<P: MassPropsProvider> AttitudeDynamics<P> {
             norm_gain_per_s,
             torques: Vec::new(),
             cancel: None,
-            calls: 0,
+            polls: 0,
             cache: PropsCache {
                 t: [f64::NAN; 2],
                 p: [SystemProps::zero(); 2],
@@ -199,8 +200,8 @@ impl<P: MassPropsProvider> AttitudeDynamics<P> {
     #[inline]
     fn poll_cancel(&mut self) -> Result<(), CoreError> {
         if let Some(flag) = &self.cancel {
-            self.calls = self.calls.wrapping_add(1);
-            if self.calls.is_multiple_of(CANCEL_CHECK_EVERY) && flag.load(Ordering::Relaxed) {
+            self.polls = self.polls.wrapping_add(1);
+            if self.polls.is_multiple_of(CANCEL_CHECK_EVERY) && flag.load(Ordering::Relaxed) {
                 return Err(CoreError::Cancelled);
             }
         }
@@ -234,11 +235,7 @@ impl<P: MassPropsProvider> AttitudeDynamics<P> {
             );
             (3.0 * rate_rad_s * rate_rad_s) * z.cross(&(p.theta_kgm2 * z))
         } else {
-            let mut m = Vector3::zeros();
-            for term in &self.torques {
-                m += term.torque_b_nm(t, &q, &w, p);
-            }
-            m
+            self.torque_b_nm(t, &q, &w, p)
         };
         let wd = omega_dot(p, &w, &tq);
         let wo = self.orbit.rate_rad_s * dcm_row2(&q);
