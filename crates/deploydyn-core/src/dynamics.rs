@@ -13,7 +13,7 @@ use crate::integrate::OdeSystem;
 use crate::mass::{Carrier, MassPropsProvider, SystemProps};
 use crate::math::{dcm_from_quat, dcm_row2, quat_normalized, Quat};
 use crate::orbit::CircularOrbit;
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -302,11 +302,202 @@ impl<P: MassPropsProvider> OdeSystem<STATE_DIM_IMPULSE> for AttitudeDynamics<P> 
     }
 }
 
+/// A 3-vector in four lanes (the fourth unused), for the lane-wise arithmetic of
+/// [`GravityGradientOnly`]: every lane does the same IEEE operations, in the same order, as
+/// nalgebra's `Vector3`/`Matrix3` code (products summed column by column), so the results are
+/// identical; the layout lets the AVX2 build of the RK4 loop use one instruction per operation.
+#[derive(Clone, Copy)]
+struct V4([f64; 4]);
+
+impl V4 {
+    #[inline(always)]
+    fn splat(a: f64) -> V4 {
+        V4([a; 4])
+    }
+    #[inline(always)]
+    fn vec(v: &Vector3<f64>) -> V4 {
+        V4([v.x, v.y, v.z, 0.0])
+    }
+    #[inline(always)]
+    fn add(self, b: V4) -> V4 {
+        V4([self.0[0] + b.0[0], self.0[1] + b.0[1], self.0[2] + b.0[2], self.0[3] + b.0[3]])
+    }
+    #[inline(always)]
+    fn sub(self, b: V4) -> V4 {
+        V4([self.0[0] - b.0[0], self.0[1] - b.0[1], self.0[2] - b.0[2], self.0[3] - b.0[3]])
+    }
+    #[inline(always)]
+    fn mul(self, b: V4) -> V4 {
+        V4([self.0[0] * b.0[0], self.0[1] * b.0[1], self.0[2] * b.0[2], self.0[3] * b.0[3]])
+    }
+    /// `[y, z, x, ·]`
+    #[inline(always)]
+    fn yzx(self) -> V4 {
+        V4([self.0[1], self.0[2], self.0[0], self.0[3]])
+    }
+    /// `[z, x, y, ·]`
+    #[inline(always)]
+    fn zxy(self) -> V4 {
+        V4([self.0[2], self.0[0], self.0[1], self.0[3]])
+    }
+    /// `self × b`, component by component as nalgebra's `cross`.
+    #[inline(always)]
+    fn cross(self, b: V4) -> V4 {
+        self.yzx().mul(b.zxy()).sub(self.zxy().mul(b.yzx()))
+    }
+    /// `M v`, summed column by column as nalgebra's product: `(M₀v₀ + M₁v₁) + M₂v₂`.
+    #[inline(always)]
+    fn mat(m: &Matrix3<f64>, v: V4) -> V4 {
+        let col = |j: usize| V4([m[(0, j)], m[(1, j)], m[(2, j)], 0.0]);
+        col(0).mul(V4::splat(v.0[0])).add(col(1).mul(V4::splat(v.0[1]))).add(col(2).mul(V4::splat(v.0[2])))
+    }
+}
+
+/// The torqued system when gravity gradient is the only torque (the common torqued case), with
+/// the impulse in body axes as in the `OdeSystem<10>` impl of [`AttitudeDynamics`]: the same
+/// IEEE operations in the same order (the results are bit-identical to the general path, test
+/// `gravity_gradient_fast_path_is_bit_identical`), arranged so that the three cross products
+/// `ω × h`, `ω × P_B` and `ẑ × (Θ^C ẑ)` and the two products `Θ^C ω`, `Θ^C ẑ` run side by side
+/// in vector lanes, with `3ω_o²` computed once and no dispatch on the torque list.
+pub struct GravityGradientOnly<'a, P: MassPropsProvider> {
+    sys: &'a mut AttitudeDynamics<P>,
+    /// `3 ω_o²` [1/s²].
+    k: f64,
+}
+
+impl<'a, P: MassPropsProvider> GravityGradientOnly<'a, P> {
+    /// `Some` when the torque list is exactly one gravity-gradient term.
+    pub fn new(sys: &'a mut AttitudeDynamics<P>) -> Option<Self> {
+        match sys.torques.as_slice() {
+            [TorqueTerm::GravityGradient { rate_rad_s }] => {
+                let k = 3.0 * rate_rad_s * rate_rad_s;
+                Some(GravityGradientOnly { sys, k })
+            }
+            _ => None,
+        }
+    }
+}
+
+impl<P: MassPropsProvider> OdeSystem<STATE_DIM_IMPULSE> for GravityGradientOnly<'_, P> {
+    type Error = CoreError;
+
+    #[inline(always)]
+    fn rhs(
+        &mut self,
+        t: f64,
+        y: &[f64; STATE_DIM_IMPULSE],
+        dy: &mut [f64; STATE_DIM_IMPULSE],
+    ) -> Result<(), CoreError> {
+        let sys = &mut *self.sys;
+        let slot = sys.cached_slot(t)?;
+        let p = &sys.cache.p[slot];
+        let (l0, l1, l2, l3) = (y[0], y[1], y[2], y[3]);
+        let w = [y[4], y[5], y[6]];
+        // Zenith (third row of R(Λ)) and orbit normal (second row) in B.
+        let z = [2.0 * (l1 * l3 - l0 * l2), 2.0 * (l2 * l3 + l0 * l1), l0 * l0 - l1 * l1 - l2 * l2 + l3 * l3, 0.0];
+        let wv4 = V4([w[0], w[1], w[2], 0.0]);
+        let zv4 = V4(z);
+        let pb4 = V4([y[7], y[8], y[9], 0.0]);
+        let h = V4::mat(&p.theta_kgm2, wv4).add(V4::vec(&p.kr_kgm2_s));
+        let tz = V4::mat(&p.theta_kgm2, zv4);
+        let m4 = V4::splat(self.k).mul(zv4.cross(tz));
+        let rhs4 = m4
+            .sub(V4::mat(&p.theta_dot_kgm2_s, wv4))
+            .sub(wv4.cross(h))
+            .sub(V4::vec(&p.kr_dot_kgm2_s2));
+        let wd4 = V4::mat(&p.theta_inv, rhs4);
+        let dp4 = m4.sub(wv4.cross(pb4));
+        let wd = Vector3::new(wd4.0[0], wd4.0[1], wd4.0[2]);
+        let wv = Vector3::new(w[0], w[1], w[2]);
+        let wo = sys.orbit.rate_rad_s * dcm_row2(&[l0, l1, l2, l3]);
+        let wr = wv - wo;
+        let (q0, qv) = (l0, Vector3::new(l1, l2, l3));
+        let prod_s = -qv.dot(&wr);
+        let prod_v = q0 * wr + qv.cross(&wr);
+        let corr = sys.norm_gain_per_s * (1.0 - (q0 * q0 + qv.norm_squared()));
+        dy[0] = 0.5 * (prod_s + corr * q0);
+        dy[1] = 0.5 * (prod_v.x + corr * l1);
+        dy[2] = 0.5 * (prod_v.y + corr * l2);
+        dy[3] = 0.5 * (prod_v.z + corr * l3);
+        dy[4] = wd.x;
+        dy[5] = wd.y;
+        dy[6] = wd.z;
+        dy[7] = dp4.0[0];
+        dy[8] = dp4.0[1];
+        dy[9] = dp4.0[2];
+        Ok(())
+    }
+
+    #[inline]
+    fn poll(&mut self) -> Result<(), CoreError> {
+        self.sys.poll_cancel()
+    }
+}
+
 impl<P: MassPropsProvider> AttitudeDynamics<P> {
     /// The external angular impulse `∫₀ᵗ m_N dt` in N from the state with impulse (`P_B` in
     /// components 7..10): `C_NO(t) R(Λ) P_B`.
     pub fn impulse_n(&self, t_s: f64, y: &[f64]) -> Vector3<f64> {
         let q = quat_normalized(&[y[0], y[1], y[2], y[3]]);
         self.orbit.dcm_no(t_s) * (dcm_from_quat(&q) * Vector3::new(y[7], y[8], y[9]))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::ScenarioSpec;
+
+    /// The gravity-gradient fast path against the general torqued right-hand side, bit for bit:
+    /// the paper's ring at times through the ramp, the unwinding and the end, 200 states each
+    /// (random attitudes, rates up to 0.5 rad/s, impulses up to 10 kg m²/s, quaternion norms off
+    /// by up to 1e-3 so the norm correction acts). Tolerance: none.
+    #[test]
+    fn gravity_gradient_fast_path_is_bit_identical() {
+        let spec = ScenarioSpec::paper();
+        let orbit = spec.orbit();
+        let make = || {
+            let mut d = AttitudeDynamics::new(spec.carrier(), spec.bodies().unwrap(), orbit, 1.0);
+            d.torques = vec![TorqueTerm::GravityGradient { rate_rad_s: orbit.rate_rad_s }];
+            d
+        };
+        let (mut general, mut base) = (make(), make());
+        let mut fast = GravityGradientOnly::new(&mut base).expect("one gravity-gradient term");
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut compared = 0;
+        for t in [0.0, 0.7, 3.0, 150.0, 299.5, 400.0] {
+            for _ in 0..200 {
+                let mut y = [0.0; STATE_DIM_IMPULSE];
+                let q = quat_normalized(&[rnd(), rnd(), rnd(), rnd()]);
+                let scale = 1.0 + 1e-3 * rnd();
+                for i in 0..4 {
+                    y[i] = q[i] * scale;
+                }
+                for v in y.iter_mut().skip(4).take(3) {
+                    *v = 0.5 * rnd();
+                }
+                for v in y.iter_mut().skip(7) {
+                    *v = 10.0 * rnd();
+                }
+                let (mut a, mut b) = ([0.0; STATE_DIM_IMPULSE], [0.0; STATE_DIM_IMPULSE]);
+                OdeSystem::<STATE_DIM_IMPULSE>::rhs(&mut general, t, &y, &mut a).unwrap();
+                fast.rhs(t, &y, &mut b).unwrap();
+                for i in 0..STATE_DIM_IMPULSE {
+                    assert_eq!(a[i].to_bits(), b[i].to_bits(), "t = {t}, component {i}: {} vs {}", a[i], b[i]);
+                }
+                compared += 1;
+            }
+        }
+        assert_eq!(compared, 1200);
+        // Any other torque list takes the general path.
+        let mut two = make();
+        two.torques.push(TorqueTerm::ConstantBody(Vector3::new(0.0, 0.0, 1e-3)));
+        assert!(GravityGradientOnly::new(&mut two).is_none());
     }
 }

@@ -1,7 +1,7 @@
 //! Running one scenario: wiring the scenario to the dynamics, the integrator and the output
 //! table, and summarising the run.
 
-use crate::dynamics::{AttitudeDynamics, TorqueTerm, STATE_DIM, STATE_DIM_IMPULSE};
+use crate::dynamics::{AttitudeDynamics, GravityGradientOnly, TorqueTerm, STATE_DIM, STATE_DIM_IMPULSE};
 use crate::error::CoreError;
 use crate::integrate::dop853::{dop853, Dop853Options};
 use crate::integrate::rk4::rk4;
@@ -859,16 +859,19 @@ fn solve<P: MassPropsProvider>(
     let r = if with_impulse {
         let mut y = [0.0; STATE_DIM_IMPULSE];
         y[..STATE_DIM].copy_from_slice(&y0);
-        integrate::<STATE_DIM_IMPULSE, P>(&mut sys, y, method, s, times, breakpoints, obs, opts.simd)
+        match GravityGradientOnly::new(&mut sys) {
+            Some(mut gg) => integrate::<STATE_DIM_IMPULSE, _>(&mut gg, y, method, s, times, breakpoints, obs, opts.simd),
+            None => integrate::<STATE_DIM_IMPULSE, _>(&mut sys, y, method, s, times, breakpoints, obs, opts.simd),
+        }
     } else {
-        integrate::<STATE_DIM, P>(&mut sys, y0, method, s, times, breakpoints, obs, opts.simd)
+        integrate::<STATE_DIM, _>(&mut sys, y0, method, s, times, breakpoints, obs, opts.simd)
     };
     (r, sys.props_evals())
 }
 
 #[allow(clippy::too_many_arguments)]
-fn integrate<const N: usize, P: MassPropsProvider>(
-    sys: &mut AttitudeDynamics<P>,
+fn integrate<const N: usize, S: OdeSystem<N, Error = CoreError>>(
+    sys: &mut S,
     y0: [f64; N],
     method: Method,
     s: &crate::scenario::SimulationSpec,
@@ -877,8 +880,6 @@ fn integrate<const N: usize, P: MassPropsProvider>(
     obs: &mut Observer,
     simd: bool,
 ) -> Result<SolveStats, SolveError<CoreError>>
-where
-    AttitudeDynamics<P>: OdeSystem<N, Error = CoreError>,
 {
     #[cfg(not(target_arch = "x86_64"))]
     let _ = simd;
@@ -919,15 +920,13 @@ fn simd_allowed() -> bool {
 /// (test `rk4_simd_is_bit_identical`; the paper's 27 columns still equal 0.1's).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn rk4_avx2<const N: usize, P: MassPropsProvider>(
-    sys: &mut AttitudeDynamics<P>,
+fn rk4_avx2<const N: usize, S: OdeSystem<N, Error = CoreError>>(
+    sys: &mut S,
     y0: [f64; N],
     h: f64,
     times: &[f64],
     obs: &mut Observer,
 ) -> Result<SolveStats, SolveError<CoreError>>
-where
-    AttitudeDynamics<P>: OdeSystem<N, Error = CoreError>,
 {
     rk4(sys, y0, h, times, |t, y| obs.observe(t, y))
 }

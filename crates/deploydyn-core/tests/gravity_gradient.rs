@@ -434,7 +434,7 @@ fn bench_torque_cost_per_rhs_call() {
 }
 
 /// The RK4 loop's AVX2 build (used when the CPU has AVX2) gives the same bits as the baseline
-/// loop, torque-free and with gravity gradient plus a constant body torque: the paper, RK4 1 ms,
+/// loop, torque-free, with gravity gradient alone and with gravity gradient plus a constant body torque: the paper, RK4 1 ms,
 /// 40 s (through the ramp), every column of every row and the summary's momentum figure compared
 /// bit for bit. Tolerance: none. On a CPU without AVX2 both runs take the baseline loop (the test
 /// then only checks determinism).
@@ -442,10 +442,14 @@ fn bench_torque_cost_per_rhs_call() {
 fn rk4_simd_is_bit_identical() {
     use deploydyn_core::scenario::ScenarioSpec;
     use deploydyn_core::sim::{run_opts, RunOptions};
-    for torqued in [false, true] {
+    // Torque-free; gravity gradient alone (its own right-hand side, `GravityGradientOnly`);
+    // gravity gradient and a constant torque (the general torqued right-hand side).
+    for torqued in [0, 1, 2] {
         let mut s = ScenarioSpec::paper();
-        if torqued {
+        if torqued > 0 {
             s.torque.gravity_gradient = true;
+        }
+        if torqued > 1 {
             s.torque.constant_body_nm = [1e-4, -2e-4, 5e-5];
         }
         s.simulation.t_end_s = 40.0;
