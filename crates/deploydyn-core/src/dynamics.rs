@@ -264,6 +264,20 @@ impl<P: MassPropsProvider> OdeSystem<STATE_DIM> for AttitudeDynamics<P> {
         self.attitude_rhs(t, y, dy).map(|_| ())
     }
 
+    /// Torque-free: the same arithmetic with AVX2 intrinsics ([`crate::simd::free_rhs`]).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn rhs_avx2(&mut self, t: f64, y: &[f64; STATE_DIM], dy: &mut [f64; STATE_DIM]) -> Result<(), CoreError> {
+        if !self.torques.is_empty() {
+            return self.attitude_rhs(t, y, dy).map(|_| ());
+        }
+        let slot = self.cached_slot(t)?;
+        let p = &self.cache.p[slot];
+        // SAFETY: the caller guarantees AVX2 (the trait method's contract).
+        unsafe { crate::simd::free_rhs(p, self.orbit.rate_rad_s, self.norm_gain_per_s, y, dy) };
+        Ok(())
+    }
+
     /// Reads the cancellation flag every [`CANCEL_CHECK_EVERY`] steps.
     #[inline]
     fn poll(&mut self) -> Result<(), CoreError> {
@@ -401,10 +415,7 @@ impl<P: MassPropsProvider> OdeSystem<STATE_DIM_IMPULSE> for GravityGradientOnly<
         let h = V4::mat(&p.theta_kgm2, wv4).add(V4::vec(&p.kr_kgm2_s));
         let tz = V4::mat(&p.theta_kgm2, zv4);
         let m4 = V4::splat(self.k).mul(zv4.cross(tz));
-        let rhs4 = m4
-            .sub(V4::mat(&p.theta_dot_kgm2_s, wv4))
-            .sub(wv4.cross(h))
-            .sub(V4::vec(&p.kr_dot_kgm2_s2));
+        let rhs4 = m4.sub(V4::mat(&p.theta_dot_kgm2_s, wv4)).sub(wv4.cross(h)).sub(V4::vec(&p.kr_dot_kgm2_s2));
         let wd4 = V4::mat(&p.theta_inv, rhs4);
         let dp4 = m4.sub(wv4.cross(pb4));
         let wd = Vector3::new(wd4.0[0], wd4.0[1], wd4.0[2]);
@@ -428,6 +439,23 @@ impl<P: MassPropsProvider> OdeSystem<STATE_DIM_IMPULSE> for GravityGradientOnly<
         Ok(())
     }
 
+    /// The same arithmetic with AVX2 intrinsics ([`crate::simd::gg_impulse_rhs`]).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn rhs_avx2(
+        &mut self,
+        t: f64,
+        y: &[f64; STATE_DIM_IMPULSE],
+        dy: &mut [f64; STATE_DIM_IMPULSE],
+    ) -> Result<(), CoreError> {
+        let sys = &mut *self.sys;
+        let slot = sys.cached_slot(t)?;
+        let p = &sys.cache.p[slot];
+        // SAFETY: the caller guarantees AVX2 (the trait method's contract).
+        unsafe { crate::simd::gg_impulse_rhs(p, self.k, sys.orbit.rate_rad_s, sys.norm_gain_per_s, y, dy) };
+        Ok(())
+    }
+
     #[inline]
     fn poll(&mut self) -> Result<(), CoreError> {
         self.sys.poll_cancel()
@@ -448,7 +476,8 @@ mod tests {
     use super::*;
     use crate::scenario::ScenarioSpec;
 
-    /// The gravity-gradient fast path against the general torqued right-hand side, bit for bit:
+    /// The gravity-gradient fast path against the general torqued right-hand side, and (on a CPU
+    /// with AVX2) the AVX2 kernels against the portable code, bit for bit:
     /// the paper's ring at times through the ramp, the unwinding and the end, 200 states each
     /// (random attitudes, rates up to 0.5 rad/s, impulses up to 10 kg m²/s, quaternion norms off
     /// by up to 1e-3 so the norm correction acts). Tolerance: none.
@@ -470,7 +499,8 @@ mod tests {
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
         };
-        let mut compared = 0;
+        let mut free = AttitudeDynamics::new(spec.carrier(), spec.bodies().unwrap(), orbit, 1.0);
+        let (mut compared, mut avx2_compared) = (0, 0);
         for t in [0.0, 0.7, 3.0, 150.0, 299.5, 400.0] {
             for _ in 0..200 {
                 let mut y = [0.0; STATE_DIM_IMPULSE];
@@ -491,10 +521,31 @@ mod tests {
                 for i in 0..STATE_DIM_IMPULSE {
                     assert_eq!(a[i].to_bits(), b[i].to_bits(), "t = {t}, component {i}: {} vs {}", a[i], b[i]);
                 }
+                // The AVX2 kernels against the portable code: gravity gradient with the impulse,
+                // and the torque-free right-hand side on the first seven components.
+                #[cfg(target_arch = "x86_64")]
+                if std::is_x86_feature_detected!("avx2") {
+                    let mut c = [0.0; STATE_DIM_IMPULSE];
+                    // SAFETY: AVX2 detected just above.
+                    unsafe { fast.rhs_avx2(t, &y, &mut c) }.unwrap();
+                    assert_eq!(a.map(f64::to_bits), c.map(f64::to_bits), "AVX2 gravity gradient, t = {t}");
+                    let y7: [f64; STATE_DIM] = y[..STATE_DIM].try_into().unwrap();
+                    let (mut d, mut e) = ([0.0; STATE_DIM], [0.0; STATE_DIM]);
+                    OdeSystem::<STATE_DIM>::rhs(&mut free, t, &y7, &mut d).unwrap();
+                    // SAFETY: as above.
+                    unsafe { OdeSystem::<STATE_DIM>::rhs_avx2(&mut free, t, &y7, &mut e) }.unwrap();
+                    assert_eq!(d.map(f64::to_bits), e.map(f64::to_bits), "AVX2 torque-free, t = {t}");
+                    avx2_compared += 1;
+                }
                 compared += 1;
             }
         }
         assert_eq!(compared, 1200);
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            assert_eq!(avx2_compared, 1200);
+        }
+        let _ = avx2_compared;
         // Any other torque list takes the general path.
         let mut two = make();
         two.torques.push(TorqueTerm::ConstantBody(Vector3::new(0.0, 0.0, 1e-3)));

@@ -47,6 +47,8 @@ pub mod orbit;
 pub mod scenario;
 pub mod schema;
 pub mod sim;
+#[cfg(target_arch = "x86_64")]
+mod simd;
 pub mod torque;
 
 pub use error::CoreError;

@@ -860,7 +860,9 @@ fn solve<P: MassPropsProvider>(
         let mut y = [0.0; STATE_DIM_IMPULSE];
         y[..STATE_DIM].copy_from_slice(&y0);
         match GravityGradientOnly::new(&mut sys) {
-            Some(mut gg) => integrate::<STATE_DIM_IMPULSE, _>(&mut gg, y, method, s, times, breakpoints, obs, opts.simd),
+            Some(mut gg) => {
+                integrate::<STATE_DIM_IMPULSE, _>(&mut gg, y, method, s, times, breakpoints, obs, opts.simd)
+            }
             None => integrate::<STATE_DIM_IMPULSE, _>(&mut sys, y, method, s, times, breakpoints, obs, opts.simd),
         }
     } else {
@@ -879,8 +881,7 @@ fn integrate<const N: usize, S: OdeSystem<N, Error = CoreError>>(
     breakpoints: &[f64],
     obs: &mut Observer,
     simd: bool,
-) -> Result<SolveStats, SolveError<CoreError>>
-{
+) -> Result<SolveStats, SolveError<CoreError>> {
     #[cfg(not(target_arch = "x86_64"))]
     let _ = simd;
     match method {
@@ -912,12 +913,13 @@ fn simd_allowed() -> bool {
     std::env::var_os("DEPLOYDYN_NO_SIMD").is_none()
 }
 
-/// The RK4 loop (attitude state, with or without the impulse) compiled for AVX2, with the
-/// right-hand side inlined. The three-operand encodings shorten its arithmetic (the
-/// gravity-gradient torque and the impulse cost about 100 instructions per call in baseline
-/// SSE2); the mass-property functions it calls stay baseline. No FMA and no reassociation: the
-/// same IEEE operations in the same order, so the results are bit-identical to the baseline loop
-/// (test `rk4_simd_is_bit_identical`; the paper's 27 columns still equal 0.1's).
+/// The RK4 loop (attitude state, with or without the impulse) compiled for AVX2. It calls
+/// [`OdeSystem::rhs_avx2`]: the torque-free and the gravity-gradient-only right-hand sides then run
+/// as AVX2 kernels ([`crate::simd`], a 3-vector per 256-bit register), the others as their
+/// portable code inlined into this loop; the mass-property functions stay baseline. No FMA and
+/// no reassociation: the same IEEE operations in the same order, so the results are bit-identical
+/// to the baseline loop (tests `rk4_simd_is_bit_identical`, `gravity_gradient_fast_path_is_bit_identical`;
+/// the paper's 27 columns still equal 0.1's).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn rk4_avx2<const N: usize, S: OdeSystem<N, Error = CoreError>>(
@@ -926,9 +928,9 @@ fn rk4_avx2<const N: usize, S: OdeSystem<N, Error = CoreError>>(
     h: f64,
     times: &[f64],
     obs: &mut Observer,
-) -> Result<SolveStats, SolveError<CoreError>>
-{
-    rk4(sys, y0, h, times, |t, y| obs.observe(t, y))
+) -> Result<SolveStats, SolveError<CoreError>> {
+    // SAFETY: this function runs only on a CPU with AVX2 (its own contract).
+    unsafe { crate::integrate::rk4::rk4_loop::<N, S, _, true>(sys, y0, h, times, |t, y| obs.observe(t, y)) }
 }
 
 /// Run many scenarios in parallel on `threads` worker threads (0 = all cores). Each entry is

@@ -17,6 +17,15 @@ pub trait OdeSystem<const N: usize> {
     type Error;
     /// Evaluate `dy = f(t, y)`.
     fn rhs(&mut self, t: f64, y: &[f64; N], dy: &mut [f64; N]) -> Result<(), Self::Error>;
+    /// [`OdeSystem::rhs`] as the AVX2 build of the RK4 loop calls it; a system may use AVX2
+    /// intrinsics here, giving the same bits as `rhs`. Default: `rhs`.
+    ///
+    /// # Safety
+    /// Call only on a CPU with AVX2.
+    #[inline(always)]
+    unsafe fn rhs_avx2(&mut self, t: f64, y: &[f64; N], dy: &mut [f64; N]) -> Result<(), Self::Error> {
+        self.rhs(t, y, dy)
+    }
     /// Called once per step, before it: an `Err` stops the integration (for example a
     /// cancellation request). Kept out of [`OdeSystem::rhs`] so the evaluations stay lean.
     #[inline]
