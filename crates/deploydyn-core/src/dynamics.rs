@@ -264,7 +264,7 @@ impl<P: MassPropsProvider> OdeSystem<STATE_DIM> for AttitudeDynamics<P> {
         self.attitude_rhs(t, y, dy).map(|_| ())
     }
 
-    /// Torque-free: the same arithmetic with AVX2 intrinsics ([`crate::simd::free_rhs`]).
+    /// Torque-free: the same arithmetic with AVX2 intrinsics (`simd::free_rhs`).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     unsafe fn rhs_avx2(&mut self, t: f64, y: &[f64; STATE_DIM], dy: &mut [f64; STATE_DIM]) -> Result<(), CoreError> {
@@ -439,7 +439,7 @@ impl<P: MassPropsProvider> OdeSystem<STATE_DIM_IMPULSE> for GravityGradientOnly<
         Ok(())
     }
 
-    /// The same arithmetic with AVX2 intrinsics ([`crate::simd::gg_impulse_rhs`]).
+    /// The same arithmetic with AVX2 intrinsics (`simd::gg_impulse_rhs`).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     unsafe fn rhs_avx2(

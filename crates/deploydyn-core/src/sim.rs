@@ -915,7 +915,7 @@ fn simd_allowed() -> bool {
 
 /// The RK4 loop (attitude state, with or without the impulse) compiled for AVX2. It calls
 /// [`OdeSystem::rhs_avx2`]: the torque-free and the gravity-gradient-only right-hand sides then run
-/// as AVX2 kernels ([`crate::simd`], a 3-vector per 256-bit register), the others as their
+/// as AVX2 kernels (module `simd`, a 3-vector per 256-bit register), the others as their
 /// portable code inlined into this loop; the mass-property functions stay baseline. No FMA and
 /// no reassociation: the same IEEE operations in the same order, so the results are bit-identical
 /// to the baseline loop (tests `rk4_simd_is_bit_identical`, `gravity_gradient_fast_path_is_bit_identical`;
