@@ -559,15 +559,17 @@ def rows(res: dict[str, Any]) -> list[dict[str, Any]]:
                       target="≤ 1.1 × torque-free (same invocation)",
                       measured=f"{_ms(a['b_s'])} vs torque-free {_ms(a['a_s'])}: " + _pair_text(a),
                       met=a["ratio"] <= 1.1, cmd=f".venv/bin/python {SELF} --case I11a",
-                      miss=(f"per RK4 step: torque-free {free:.0f} ns; a negligible constant torque (which switches on "
-                            f"the 10-component state with the impulse ∫m_N dt, and the torque sum) {imp:.0f} ns "
-                            f"(+{imp - free:.0f}); gravity gradient {gg:.0f} ns (+{gg - free:.0f}); on the rigid carrier "
-                            f"{rfree:.0f} → {rgg:.0f} ns (+{rgg - rfree:.0f}). So about "
-                            f"{(imp - free) / max(gg - free, 1e-9) * 100:.0f} % of the extra time is the impulse state "
-                            "(per RHS evaluation: C_NO(t) with its sin/cos and two 3×3 products for m_N = C_NO R(Λ) m_B, "
-                            "plus RK4 on 10 instead of 7 components), the rest the torque itself. "
-                            + cr("rhs_distinct_times", "rhs_paper_gg_distinct_times")
-                            + "(one RHS evaluation of the paper without torque and with gravity gradient + impulse).")))
+                      miss=(f"per RK4 step: torque-free {free:.0f} ns; gravity gradient alone {gg:.0f} ns "
+                            f"(+{gg - free:.0f}: its own right-hand side, `GravityGradientOnly`, an AVX2 kernel like the "
+                            "torque-free one when the CPU has AVX2; the torque 3ω_o²ẑ×(Θẑ), the impulse's ω×P_B and RK4 "
+                            f"on 10 instead of 7 components); a negligible constant torque {imp:.0f} ns (+{imp - free:.0f}: "
+                            "the general torqued right-hand side, portable code with the torque list and the impulse); "
+                            f"on the rigid carrier {rfree:.0f} → {rgg:.0f} ns (+{rgg - rfree:.0f}). "
+                            + cr("rhs_distinct_times", "rhs_paper_gg_distinct_times", "rhs_paper_gg_only_distinct_times",
+                                 "rhs_avx2_distinct_times", "rhs_paper_gg_only_avx2_distinct_times")
+                            + "(one RHS evaluation of the paper at a new time: torque-free, gravity gradient + impulse through "
+                            "the general path and through its own, and the AVX2 kernels of the torque-free and the "
+                            "gravity-gradient right-hand sides).")))
     i11b = res.get("i11b")
     if i11b is not None:
         t.append(dict(id="I11b", case=f"examples/gg_boom_capture.toml (20 orbits, t_end {i11b['t_end_s']:g} s, DOP853 rtol 1e-10)",

@@ -1,9 +1,10 @@
 //! Criterion micro-benchmarks: one mass-properties evaluation, one right-hand-side evaluation,
 //! one RK4 step of the paper scenario; the same for a single hinged panel on a rigid carrier
-//! (issue 10) and for the tape boom with the gravity-gradient torque (issue 11).
+//! (issue 10) and for the tape boom with the gravity-gradient torque (issue 11); the right-hand
+//! sides also as the AVX2 build of the RK4 loop calls them (`*_avx2_*`, on a CPU with AVX2).
 //! `cargo bench -p deploydyn-core`.
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use deploydyn_core::dynamics::{AttitudeDynamics, TorqueTerm, STATE_DIM_IMPULSE};
+use deploydyn_core::dynamics::{AttitudeDynamics, GravityGradientOnly, TorqueTerm, STATE_DIM_IMPULSE};
 use deploydyn_core::integrate::rk4::rk4;
 use deploydyn_core::integrate::OdeSystem;
 use deploydyn_core::mass::bodies::Bodies;
@@ -158,6 +159,39 @@ fn benches_bodies(c: &mut Criterion) {
             black_box(dyr10)
         })
     });
+    // the same as the RK4 loop calls them: gravity gradient alone takes its own right-hand side,
+    // and on a CPU with AVX2 both the torque-free and that one run as AVX2 kernels
+    let mut ring_gg_only = setup();
+    ring_gg_only.torques.push(TorqueTerm::GravityGradient { rate_rad_s: ring_gg_only.orbit.rate_rad_s });
+    let mut fast = GravityGradientOnly::new(&mut ring_gg_only).unwrap();
+    c.bench_function("rhs_paper_gg_only_distinct_times", |b| {
+        b.iter(|| {
+            tr = (tr + 0.37) % 300.0;
+            fast.rhs(black_box(tr), black_box(&yr10), &mut dyr10).unwrap();
+            black_box(dyr10)
+        })
+    });
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        c.bench_function("rhs_paper_gg_only_avx2_distinct_times", |b| {
+            b.iter(|| {
+                tr = (tr + 0.37) % 300.0;
+                // SAFETY: AVX2 detected above.
+                unsafe { fast.rhs_avx2(black_box(tr), black_box(&yr10), &mut dyr10) }.unwrap();
+                black_box(dyr10)
+            })
+        });
+        let mut free = setup();
+        let mut dy7 = [0.0; 7];
+        c.bench_function("rhs_avx2_distinct_times", |b| {
+            b.iter(|| {
+                tr = (tr + 0.37) % 300.0;
+                // SAFETY: AVX2 detected above.
+                unsafe { OdeSystem::<7>::rhs_avx2(&mut free, black_box(tr), black_box(&yr), &mut dy7) }.unwrap();
+                black_box(dy7)
+            })
+        });
+    }
     // the boom extends over 10-130 s
     let boom = boom_gg();
     c.bench_function("mass_props_boom", |b| {
