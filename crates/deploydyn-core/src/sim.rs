@@ -5,6 +5,8 @@ use crate::dynamics::{AttitudeDynamics, GravityGradientOnly, TorqueTerm, STATE_D
 use crate::error::CoreError;
 use crate::integrate::dop853::{dop853, Dop853Options};
 use crate::integrate::rk4::rk4;
+#[cfg(target_arch = "x86_64")]
+use crate::integrate::Avx2;
 use crate::integrate::{OdeSystem, SolveError, SolveStats};
 use crate::mass::bodies::Bodies;
 use crate::mass::{CarriedBody, MassPropsProvider};
@@ -321,8 +323,9 @@ pub struct RunOptions {
     pub massprops: bool,
     /// Updated with the time of each output row (`f64::to_bits`), for progress displays.
     pub progress: Option<Arc<AtomicU64>>,
-    /// Allow the AVX2 build of the RK4 loop when the CPU has AVX2 (`DEPLOYDYN_NO_SIMD`
-    /// in the environment also turns it off). The results are bit-identical either way.
+    /// Allow the AVX2 paths when the CPU has AVX2: the AVX2 build of the RK4 loop, and the AVX2
+    /// right-hand-side kernels under both methods (`DEPLOYDYN_NO_SIMD` in the environment also
+    /// turns them off). The results are bit-identical either way.
     pub simd: bool,
 }
 
@@ -902,12 +905,18 @@ fn integrate<const N: usize, S: OdeSystem<N, Error = CoreError>>(
                 max_steps: 100_000_000,
                 n_err: STATE_DIM,
             };
+            #[cfg(target_arch = "x86_64")]
+            if simd && simd_allowed() && std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked just above).
+                let mut sys = unsafe { Avx2::new(sys) };
+                return dop853(&mut sys, y0, times, breakpoints, &opts, |t, y| obs.observe(t, y));
+            }
             dop853(sys, y0, times, breakpoints, &opts, |t, y| obs.observe(t, y))
         }
     }
 }
 
-/// False when `DEPLOYDYN_NO_SIMD` is set (to rule the AVX2 build of the RK4 loop out).
+/// False when `DEPLOYDYN_NO_SIMD` is set (to rule the AVX2 paths out).
 #[cfg(target_arch = "x86_64")]
 fn simd_allowed() -> bool {
     std::env::var_os("DEPLOYDYN_NO_SIMD").is_none()
@@ -930,7 +939,8 @@ fn rk4_avx2<const N: usize, S: OdeSystem<N, Error = CoreError>>(
     obs: &mut Observer,
 ) -> Result<SolveStats, SolveError<CoreError>> {
     // SAFETY: this function runs only on a CPU with AVX2 (its own contract).
-    unsafe { crate::integrate::rk4::rk4_loop::<N, S, _, true>(sys, y0, h, times, |t, y| obs.observe(t, y)) }
+    let mut sys = unsafe { Avx2::new(sys) };
+    rk4(&mut sys, y0, h, times, |t, y| obs.observe(t, y))
 }
 
 /// Run many scenarios in parallel on `threads` worker threads (0 = all cores). Each entry is

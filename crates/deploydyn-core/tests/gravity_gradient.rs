@@ -433,18 +433,19 @@ fn bench_torque_cost_per_rhs_call() {
     );
 }
 
-/// The RK4 loop's AVX2 build (used when the CPU has AVX2) gives the same bits as the baseline
-/// loop, torque-free, with gravity gradient alone and with gravity gradient plus a constant body torque: the paper, RK4 1 ms,
-/// 40 s (through the ramp), every column of every row and the summary's momentum figure compared
-/// bit for bit. Tolerance: none. On a CPU without AVX2 both runs take the baseline loop (the test
-/// then only checks determinism).
+/// The AVX2 paths (used when the CPU has AVX2: the RK4 loop's AVX2 build, and DOP853 with the
+/// AVX2 right-hand-side kernels) give the same bits as the baseline ones, torque-free, with
+/// gravity gradient alone and with gravity gradient plus a constant body torque: the paper
+/// through the ramp (RK4 1 ms over 40 s; DOP853 rtol 1e-10 over 300 s), every column of every
+/// row and the summary's momentum figure compared bit for bit. Tolerance: none. On a CPU without
+/// AVX2 both runs take the baseline paths (the test then only checks determinism).
 #[test]
 fn rk4_simd_is_bit_identical() {
-    use deploydyn_core::scenario::ScenarioSpec;
+    use deploydyn_core::scenario::{Method, ScenarioSpec};
     use deploydyn_core::sim::{run_opts, RunOptions};
     // Torque-free; gravity gradient alone (its own right-hand side, `GravityGradientOnly`);
     // gravity gradient and a constant torque (the general torqued right-hand side).
-    for torqued in [0, 1, 2] {
+    for (torqued, method) in [0, 1, 2].into_iter().flat_map(|k| [(k, Method::Rk4), (k, Method::Dop853)]) {
         let mut s = ScenarioSpec::paper();
         if torqued > 0 {
             s.torque.gravity_gradient = true;
@@ -452,13 +453,21 @@ fn rk4_simd_is_bit_identical() {
         if torqued > 1 {
             s.torque.constant_body_nm = [1e-4, -2e-4, 5e-5];
         }
-        s.simulation.t_end_s = 40.0;
+        s.simulation.method = method;
+        if method == Method::Rk4 {
+            s.simulation.t_end_s = 40.0;
+        } else {
+            s.simulation.rtol = 1e-10;
+        }
         let with = run_opts(&s, &RunOptions { simd: true, ..RunOptions::default() }).unwrap();
         let without = run_opts(&s, &RunOptions { simd: false, ..RunOptions::default() }).unwrap();
         assert_eq!(with.columns, without.columns);
         assert_eq!(with.data.len(), without.data.len());
         let differing = with.data.iter().zip(&without.data).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
-        assert_eq!(differing, 0, "torqued {torqued}: {differing} values differ between the AVX2 and the baseline loop");
+        assert_eq!(
+            differing, 0,
+            "torqued {torqued}, {method:?}: {differing} values differ between the AVX2 and the baseline path"
+        );
         assert_eq!(with.summary.max_dkn_kgm2_s.to_bits(), without.summary.max_dkn_kgm2_s.to_bits());
     }
 }

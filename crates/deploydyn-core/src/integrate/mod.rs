@@ -34,6 +34,36 @@ pub trait OdeSystem<const N: usize> {
     }
 }
 
+/// `S` with [`OdeSystem::rhs_avx2`] as its right-hand side: an integrator run on it uses the
+/// system's AVX2 kernels (inlined when the integrator itself is compiled for AVX2, as
+/// `sim::rk4_avx2` does with RK4; called out of line otherwise).
+pub struct Avx2<'a, S>(&'a mut S);
+
+impl<'a, S> Avx2<'a, S> {
+    /// Wrap `sys`.
+    ///
+    /// # Safety
+    /// Integrate with the wrapper only on a CPU with AVX2.
+    pub unsafe fn new(sys: &'a mut S) -> Self {
+        Avx2(sys)
+    }
+}
+
+impl<const N: usize, S: OdeSystem<N>> OdeSystem<N> for Avx2<'_, S> {
+    type Error = S::Error;
+
+    #[inline(always)]
+    fn rhs(&mut self, t: f64, y: &[f64; N], dy: &mut [f64; N]) -> Result<(), S::Error> {
+        // SAFETY: `new`'s contract: the CPU has AVX2.
+        unsafe { self.0.rhs_avx2(t, y, dy) }
+    }
+
+    #[inline(always)]
+    fn poll(&mut self) -> Result<(), S::Error> {
+        self.0.poll()
+    }
+}
+
 /// Counters reported by every integrator.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct SolveStats {

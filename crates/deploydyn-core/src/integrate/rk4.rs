@@ -25,40 +25,12 @@ pub fn rk4<const N: usize, S, F>(
     y0: [f64; N],
     h: f64,
     output_times: &[f64],
-    on_output: F,
-) -> Result<SolveStats, SolveError<S::Error>>
-where
-    S: OdeSystem<N>,
-    F: FnMut(f64, &[f64; N]) -> Result<(), S::Error>,
-{
-    // SAFETY: with `AVX2 = false` the loop calls only `rhs`.
-    unsafe { rk4_loop::<N, S, F, false>(sys, y0, h, output_times, on_output) }
-}
-
-/// [`rk4`] calling [`OdeSystem::rhs_avx2`] when `AVX2` is true.
-///
-/// # Safety
-/// With `AVX2 = true`, call only on a CPU with AVX2.
-#[inline(always)]
-pub unsafe fn rk4_loop<const N: usize, S, F, const AVX2: bool>(
-    sys: &mut S,
-    y0: [f64; N],
-    h: f64,
-    output_times: &[f64],
     mut on_output: F,
 ) -> Result<SolveStats, SolveError<S::Error>>
 where
     S: OdeSystem<N>,
     F: FnMut(f64, &[f64; N]) -> Result<(), S::Error>,
 {
-    // SAFETY: the caller guarantees AVX2 when `AVX2` is true.
-    let rhs = |sys: &mut S, t: f64, y: &[f64; N], dy: &mut [f64; N]| {
-        if AVX2 {
-            unsafe { sys.rhs_avx2(t, y, dy) }
-        } else {
-            sys.rhs(t, y, dy)
-        }
-    };
     if !(h > 0.0 && h.is_finite()) {
         return Err(SolveError::BadInput { reason: format!("step h = {h} must be > 0") });
     }
@@ -82,19 +54,19 @@ where
             let te = if k + 1 == n { tb } else { ta + (k + 1) as f64 * hi };
             let err = |source| SolveError::Rhs { t, source };
             sys.poll().map_err(err)?;
-            rhs(sys, t, &y, &mut k1).map_err(err)?;
+            sys.rhs(t, &y, &mut k1).map_err(err)?;
             for i in 0..N {
                 tmp[i] = y[i] + 0.5 * hi * k1[i];
             }
-            rhs(sys, tm, &tmp, &mut k2).map_err(err)?;
+            sys.rhs(tm, &tmp, &mut k2).map_err(err)?;
             for i in 0..N {
                 tmp[i] = y[i] + 0.5 * hi * k2[i];
             }
-            rhs(sys, tm, &tmp, &mut k3).map_err(err)?;
+            sys.rhs(tm, &tmp, &mut k3).map_err(err)?;
             for i in 0..N {
                 tmp[i] = y[i] + hi * k3[i];
             }
-            rhs(sys, te, &tmp, &mut k4).map_err(err)?;
+            sys.rhs(te, &tmp, &mut k4).map_err(err)?;
             for i in 0..N {
                 y[i] += hi / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
             }
