@@ -66,6 +66,10 @@ def schema_json() -> str:
     """The scenario schema: a JSON list of keys (path, kinds, type, unit, required, gt, ge, lt,
     le, choices, extra, doc, allowed, default)."""
 
+def output_rows(t_end_s: float, output_step_s: float) -> int:
+    """Number of output rows, t = 0, output_step_s, ..., t_end_s inclusive (ceil(t_end/step) + 1
+    with a relative slack of 1e-9)."""
+
 def paper_scenario_json() -> str:
     """The built-in paper scenario, resolved (every table and key), as JSON."""
 

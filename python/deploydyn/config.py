@@ -336,8 +336,7 @@ def json_schema() -> dict[str, Any]:
 
 def output_rows(t_end_s: float, output_step_s: float) -> int:
     """Number of output rows, t = 0, output_step_s, ..., t_end_s inclusive (the core's rule)."""
-    n = t_end_s / output_step_s
-    return int(max(1.0, math.ceil(n * (1.0 - 1e-9)))) + 1
+    return _core.output_rows(float(t_end_s), float(output_step_s))
 
 
 # --------------------------------------------------------------------------------------------

@@ -26,7 +26,7 @@ import os
 import signal
 import sys
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
 
 EXIT_OK = 0
@@ -240,41 +240,45 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------------------------
 # sweep-export, sweep-plot
 # --------------------------------------------------------------------------------------------
-def _cmd_export(args: argparse.Namespace) -> int:
-    from .sweeps import SweepError, SweepRuntimeError, export_sweep
+def _guarded(body: Callable[[], int]) -> int:
+    """Run a sweep subcommand's body: a usage error (``SweepError``, ``MissingExtraError``) is one
+    line and exit 2, a runtime fault (``SweepRuntimeError``) one line and exit 1."""
+    from .errors import MissingExtraError, SweepError, SweepRuntimeError
 
     try:
-        path = export_sweep(args.directory, args.format, args.output)
-    except SweepError as e:
+        return body()
+    except (SweepError, MissingExtraError) as e:
         _err(str(e))
         return EXIT_USAGE
     except SweepRuntimeError as e:
         _err(str(e))
         return EXIT_FAILED
-    print(path)
-    return EXIT_OK
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from .sweeps import export_sweep
+
+    def body() -> int:
+        print(export_sweep(args.directory, args.format, args.output))
+        return EXIT_OK
+
+    return _guarded(body)
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
-    from .sweeps import SweepError, SweepRuntimeError, plot_sweep
+    from .sweeps import plot_sweep
 
-    try:
-        path = plot_sweep(args.directory, args.x, args.y, args.z, agg=args.agg, output=args.output)
-    except SweepError as e:
-        _err(str(e))
-        return EXIT_USAGE
-    except SweepRuntimeError as e:
-        _err(str(e))
-        return EXIT_FAILED
-    print(path)
-    return EXIT_OK
+    def body() -> int:
+        print(plot_sweep(args.directory, args.x, args.y, args.z, agg=args.agg, output=args.output))
+        return EXIT_OK
+
+    return _guarded(body)
 
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
-    from .errors import MissingExtraError, SweepError, SweepRuntimeError
     from .sensitivity import analyze_sweep, write_outputs
 
-    try:
+    def body() -> int:
         res = analyze_sweep(
             args.directory,
             args.method,
@@ -290,17 +294,13 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
             _err(f"{args.directory}: no metric varies over the plan; nothing to analyse")
             return EXIT_USAGE
         csv_path, png = write_outputs(args.directory, res, plot=not args.no_plot)
-    except (SweepError, MissingExtraError) as e:
-        _err(str(e))
-        return EXIT_USAGE
-    except SweepRuntimeError as e:
-        _err(str(e))
-        return EXIT_FAILED
-    _print_indices(res)
-    print(csv_path)
-    if png is not None:
-        print(png)
-    return EXIT_OK
+        _print_indices(res)
+        print(csv_path)
+        if png is not None:
+            print(png)
+        return EXIT_OK
+
+    return _guarded(body)
 
 
 def _print_indices(res: Any) -> None:

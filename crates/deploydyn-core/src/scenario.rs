@@ -261,6 +261,19 @@ fn default_accuracy() -> f64 {
     1e-6
 }
 
+/// Number of output rows of a run to `t_end_s` with rows every `output_step_s`:
+/// `ceil(t_end/Δ) + 1` (t = 0, Δ, …, t_end; a relative slack of 1e-9 keeps 300/0.1 at 3001).
+/// Saturates at `u64::MAX`.
+pub fn output_rows(t_end_s: f64, output_step_s: f64) -> u64 {
+    let r = t_end_s / output_step_s;
+    let n = (r * (1.0 - GRID_SLACK)).ceil().max(1.0);
+    if n >= 1.8e19 {
+        u64::MAX
+    } else {
+        n as u64 + 1
+    }
+}
+
 /// Integration method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -463,15 +476,9 @@ impl ScenarioSpec {
         Ok(self.simulation.method)
     }
 
-    /// Number of output rows: `ceil(t_end/Δ) + 1`.
+    /// Number of output rows: `ceil(t_end/Δ) + 1` ([`output_rows`]).
     pub fn n_output_rows(&self) -> u64 {
-        let r = self.simulation.t_end_s / self.simulation.output_step_s;
-        let n = (r * (1.0 - GRID_SLACK)).ceil().max(1.0);
-        if n >= 1.8e19 {
-            u64::MAX
-        } else {
-            n as u64 + 1
-        }
+        output_rows(self.simulation.t_end_s, self.simulation.output_step_s)
     }
 
     /// Output times `0, Δ, 2Δ, …, t_end` (Δ divides t_end, [`ScenarioSpec::check`]; the last row is t_end itself).

@@ -152,6 +152,12 @@ fn paper_scenario_json() -> String {
     ScenarioSpec::paper().to_json()
 }
 
+/// Number of output rows of a run to `t_end_s` with rows every `output_step_s` (the core's rule).
+#[pyfunction]
+fn output_rows(t_end_s: f64, output_step_s: f64) -> u64 {
+    deploydyn_core::scenario::output_rows(t_end_s, output_step_s)
+}
+
 /// The scenario schema as JSON (key path, type, unit, default, bounds, choices, doc).
 #[pyfunction]
 fn schema_json() -> String {
@@ -367,6 +373,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(version, m)?)?;
     m.add_function(wrap_pyfunction!(paper_scenario_json, m)?)?;
     m.add_function(wrap_pyfunction!(schema_json, m)?)?;
+    m.add_function(wrap_pyfunction!(output_rows, m)?)?;
     m.add_function(wrap_pyfunction!(validate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
