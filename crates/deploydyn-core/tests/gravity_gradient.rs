@@ -111,8 +111,8 @@ fn jacobi_drift<P: MassPropsProvider>(
 
 /// Check 1: Jacobi integral of a tumbling rigid body (full inertia tensor, relative rate
 /// (2, −3, 1.5)e-3 rad/s, |h| ≈ 3.5e-5 J) under the gravity gradient over 10 orbits.
-/// Measured (release, x86-64): DOP853 rtol 1e-12 relative drift 1.3e-14, RK4 h = 0.1 s 6.3e-14
-/// (round-off level). Control: with the torque off the same expression drifts by 7.0e-2, so the
+/// Measured (release, x86-64, 2026-12-15): DOP853 rtol 1e-12 relative drift 3.8e-14, RK4 h = 0.1 s
+/// 3.0e-14 (round-off level). Control: with the torque off the same expression drifts by 7.0e-2, so the
 /// torque is what keeps it constant.
 #[test]
 fn jacobi_integral_is_conserved_for_rigid_body() {
@@ -135,7 +135,7 @@ fn jacobi_integral_is_conserved_for_rigid_body() {
 
 /// Check 1b: Gyrostat: fixed geometry plus a rotor with constant K_r = (0.05, 0.2, −0.1) kg m²/s. The
 /// conserved quantity is `½ω̃ᵀΘω̃ + (3/2)ω_o²ẑᵀΘẑ − ½ω_o²ŷᵀΘŷ − ω_o ŷᵀK_r`.
-/// Measured: DOP853 rtol 1e-12 drift 1.1e-14, RK4 h = 0.1 s 3.9e-14; the expression without the
+/// Measured: DOP853 rtol 1e-12 drift 1.9e-14, RK4 h = 0.1 s 4.9e-14; the expression without the
 /// `−ω_o ŷᵀK_r` term drifts by 2.7e-1 relative (so the term is needed and has the right sign).
 #[test]
 fn jacobi_integral_with_constant_rotor_momentum() {
@@ -169,7 +169,7 @@ fn zero_crossings(t: &[f64], x: &[f64]) -> Vec<f64> {
 /// `2π/(ω_o √(3(J_x − J_z)/J_y))` = 8204.18 s. Derivation: `J_y ϑ̈ = −3ω_o²(J_x − J_z) sin ϑ cos ϑ`,
 /// stable for J_x > J_z in our axes (x velocity, z zenith), so MODEL-NOTES's sign is right. The
 /// amplitude correction (1 + ϑ₀²/4) is 2.5e-7. Measured relative error 2.50e-7 against the
-/// small-amplitude formula, 5.2e-11 against the amplitude-corrected period.
+/// small-amplitude formula, 5.5e-11 against the amplitude-corrected period.
 #[test]
 fn small_pitch_libration_period() {
     let (jx, jy, jz) = (5.0_f64, 6.0, 4.0);
