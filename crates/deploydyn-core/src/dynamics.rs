@@ -176,6 +176,22 @@ impl<P: MassPropsProvider> AttitudeDynamics<P> {
     }
 }
 
+/// The kinematics into `dy[0..4]`: `2Λ̇ = Λ ∘ (0, ω̃) + k Λ (1 − |Λ|²)` with
+/// `ω̃ = ω − ω_o (second row of R(Λ))` (eqs. 4, 5).
+#[inline(always)]
+fn quat_rate(q: &Quat, w: &Vector3<f64>, orbit_rate_rad_s: f64, norm_gain_per_s: f64, dy: &mut [f64]) {
+    let wr = w - orbit_rate_rad_s * dcm_row2(q);
+    // Λ ∘ (0, ω̃)
+    let (q0, qv) = (q[0], Vector3::new(q[1], q[2], q[3]));
+    let prod_s = -qv.dot(&wr);
+    let prod_v = q0 * wr + qv.cross(&wr);
+    let corr = norm_gain_per_s * (1.0 - (q0 * q0 + qv.norm_squared()));
+    dy[0] = 0.5 * (prod_s + corr * q0);
+    dy[1] = 0.5 * (prod_v.x + corr * q[1]);
+    dy[2] = 0.5 * (prod_v.y + corr * q[2]);
+    dy[3] = 0.5 * (prod_v.z + corr * q[3]);
+}
+
 /// `ω̇ = (Θ^C)⁻¹ (m − Θ̇^C ω − ω × (Θ^C ω + K_r^C) − K̇_r^C)`.
 #[inline]
 pub fn omega_dot(p: &SystemProps, w: &Vector3<f64>, torque: &Vector3<f64>) -> Vector3<f64> {
@@ -238,17 +254,7 @@ impl<P: MassPropsProvider> AttitudeDynamics<P> {
             self.torque_b_nm(t, &q, &w, p)
         };
         let wd = omega_dot(p, &w, &tq);
-        let wo = self.orbit.rate_rad_s * dcm_row2(&q);
-        let wr = w - wo;
-        // Λ ∘ (0, ω̃)
-        let (q0, qv) = (q[0], Vector3::new(q[1], q[2], q[3]));
-        let prod_s = -qv.dot(&wr);
-        let prod_v = q0 * wr + qv.cross(&wr);
-        let corr = self.norm_gain_per_s * (1.0 - (q0 * q0 + qv.norm_squared()));
-        dy[0] = 0.5 * (prod_s + corr * q0);
-        dy[1] = 0.5 * (prod_v.x + corr * q[1]);
-        dy[2] = 0.5 * (prod_v.y + corr * q[2]);
-        dy[3] = 0.5 * (prod_v.z + corr * q[3]);
+        quat_rate(&q, &w, self.orbit.rate_rad_s, self.norm_gain_per_s, dy);
         dy[4] = wd.x;
         dy[5] = wd.y;
         dy[6] = wd.z;
@@ -419,17 +425,7 @@ impl<P: MassPropsProvider> OdeSystem<STATE_DIM_IMPULSE> for GravityGradientOnly<
         let wd4 = V4::mat(&p.theta_inv, rhs4);
         let dp4 = m4.sub(wv4.cross(pb4));
         let wd = Vector3::new(wd4.0[0], wd4.0[1], wd4.0[2]);
-        let wv = Vector3::new(w[0], w[1], w[2]);
-        let wo = sys.orbit.rate_rad_s * dcm_row2(&[l0, l1, l2, l3]);
-        let wr = wv - wo;
-        let (q0, qv) = (l0, Vector3::new(l1, l2, l3));
-        let prod_s = -qv.dot(&wr);
-        let prod_v = q0 * wr + qv.cross(&wr);
-        let corr = sys.norm_gain_per_s * (1.0 - (q0 * q0 + qv.norm_squared()));
-        dy[0] = 0.5 * (prod_s + corr * q0);
-        dy[1] = 0.5 * (prod_v.x + corr * l1);
-        dy[2] = 0.5 * (prod_v.y + corr * l2);
-        dy[3] = 0.5 * (prod_v.z + corr * l3);
+        quat_rate(&[l0, l1, l2, l3], &Vector3::new(w[0], w[1], w[2]), sys.orbit.rate_rad_s, sys.norm_gain_per_s, dy);
         dy[4] = wd.x;
         dy[5] = wd.y;
         dy[6] = wd.z;
