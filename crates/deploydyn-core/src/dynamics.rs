@@ -11,9 +11,9 @@
 use crate::error::CoreError;
 use crate::integrate::OdeSystem;
 use crate::mass::{Carrier, MassPropsProvider, SystemProps};
-use crate::math::{dcm_from_quat, dcm_row2, quat_normalized, Quat};
+use crate::math::{dcm_from_quat, dcm_row2, dcm_row3, quat_normalized, Quat};
 use crate::orbit::CircularOrbit;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -241,14 +241,9 @@ impl<P: MassPropsProvider> AttitudeDynamics<P> {
         let tq = if self.torques.is_empty() {
             Vector3::zeros()
         } else if let [TorqueTerm::GravityGradient { rate_rad_s }] = self.torques.as_slice() {
-            // The common case, inlined: the zenith in B is the third row of R(Λ), written as the
-            // quadratic form dcm_row2 uses for the second (|Λ| = 1 to round-off here).
-            let (l0, l1, l2, l3) = (q[0], q[1], q[2], q[3]);
-            let z = Vector3::new(
-                2.0 * (l1 * l3 - l0 * l2),
-                2.0 * (l2 * l3 + l0 * l1),
-                l0 * l0 - l1 * l1 - l2 * l2 + l3 * l3,
-            );
+            // The common case, inlined: the zenith in B is the third row of R(Λ), not divided by
+            // |Λ|² (|Λ| = 1 to round-off here).
+            let z = dcm_row3(&q);
             (3.0 * rate_rad_s * rate_rad_s) * z.cross(&(p.theta_kgm2 * z))
         } else {
             self.torque_b_nm(t, &q, &w, p)
@@ -322,63 +317,11 @@ impl<P: MassPropsProvider> OdeSystem<STATE_DIM_IMPULSE> for AttitudeDynamics<P> 
     }
 }
 
-/// A 3-vector in four lanes (the fourth unused), for the lane-wise arithmetic of
-/// [`GravityGradientOnly`]: every lane does the same IEEE operations, in the same order, as
-/// nalgebra's `Vector3`/`Matrix3` code (products summed column by column), so the results are
-/// identical; the layout lets the AVX2 build of the RK4 loop use one instruction per operation.
-#[derive(Clone, Copy)]
-struct V4([f64; 4]);
-
-impl V4 {
-    #[inline(always)]
-    fn splat(a: f64) -> V4 {
-        V4([a; 4])
-    }
-    #[inline(always)]
-    fn vec(v: &Vector3<f64>) -> V4 {
-        V4([v.x, v.y, v.z, 0.0])
-    }
-    #[inline(always)]
-    fn add(self, b: V4) -> V4 {
-        V4([self.0[0] + b.0[0], self.0[1] + b.0[1], self.0[2] + b.0[2], self.0[3] + b.0[3]])
-    }
-    #[inline(always)]
-    fn sub(self, b: V4) -> V4 {
-        V4([self.0[0] - b.0[0], self.0[1] - b.0[1], self.0[2] - b.0[2], self.0[3] - b.0[3]])
-    }
-    #[inline(always)]
-    fn mul(self, b: V4) -> V4 {
-        V4([self.0[0] * b.0[0], self.0[1] * b.0[1], self.0[2] * b.0[2], self.0[3] * b.0[3]])
-    }
-    /// `[y, z, x, ·]`
-    #[inline(always)]
-    fn yzx(self) -> V4 {
-        V4([self.0[1], self.0[2], self.0[0], self.0[3]])
-    }
-    /// `[z, x, y, ·]`
-    #[inline(always)]
-    fn zxy(self) -> V4 {
-        V4([self.0[2], self.0[0], self.0[1], self.0[3]])
-    }
-    /// `self × b`, component by component as nalgebra's `cross`.
-    #[inline(always)]
-    fn cross(self, b: V4) -> V4 {
-        self.yzx().mul(b.zxy()).sub(self.zxy().mul(b.yzx()))
-    }
-    /// `M v`, summed column by column as nalgebra's product: `(M₀v₀ + M₁v₁) + M₂v₂`.
-    #[inline(always)]
-    fn mat(m: &Matrix3<f64>, v: V4) -> V4 {
-        let col = |j: usize| V4([m[(0, j)], m[(1, j)], m[(2, j)], 0.0]);
-        col(0).mul(V4::splat(v.0[0])).add(col(1).mul(V4::splat(v.0[1]))).add(col(2).mul(V4::splat(v.0[2])))
-    }
-}
-
 /// The torqued system when gravity gradient is the only torque (the common torqued case), with
 /// the impulse in body axes as in the `OdeSystem<10>` impl of [`AttitudeDynamics`]: the same
 /// IEEE operations in the same order (the results are bit-identical to the general path, test
-/// `gravity_gradient_fast_path_is_bit_identical`), arranged so that the three cross products
-/// `ω × h`, `ω × P_B` and `ẑ × (Θ^C ẑ)` and the two products `Θ^C ω`, `Θ^C ẑ` run side by side
-/// in vector lanes, with `3ω_o²` computed once and no dispatch on the torque list.
+/// `gravity_gradient_fast_path_is_bit_identical`), with `3ω_o²` computed once and no dispatch on
+/// the torque list; on a CPU with AVX2 its `rhs_avx2` is the kernel `simd::gg_impulse_rhs`.
 pub struct GravityGradientOnly<'a, P: MassPropsProvider> {
     sys: &'a mut AttitudeDynamics<P>,
     /// `3 ω_o²` [1/s²].
@@ -411,27 +354,19 @@ impl<P: MassPropsProvider> OdeSystem<STATE_DIM_IMPULSE> for GravityGradientOnly<
         let sys = &mut *self.sys;
         let slot = sys.cached_slot(t)?;
         let p = &sys.cache.p[slot];
-        let (l0, l1, l2, l3) = (y[0], y[1], y[2], y[3]);
-        let w = [y[4], y[5], y[6]];
-        // Zenith (third row of R(Λ)) and orbit normal (second row) in B.
-        let z = [2.0 * (l1 * l3 - l0 * l2), 2.0 * (l2 * l3 + l0 * l1), l0 * l0 - l1 * l1 - l2 * l2 + l3 * l3, 0.0];
-        let wv4 = V4([w[0], w[1], w[2], 0.0]);
-        let zv4 = V4(z);
-        let pb4 = V4([y[7], y[8], y[9], 0.0]);
-        let h = V4::mat(&p.theta_kgm2, wv4).add(V4::vec(&p.kr_kgm2_s));
-        let tz = V4::mat(&p.theta_kgm2, zv4);
-        let m4 = V4::splat(self.k).mul(zv4.cross(tz));
-        let rhs4 = m4.sub(V4::mat(&p.theta_dot_kgm2_s, wv4)).sub(wv4.cross(h)).sub(V4::vec(&p.kr_dot_kgm2_s2));
-        let wd4 = V4::mat(&p.theta_inv, rhs4);
-        let dp4 = m4.sub(wv4.cross(pb4));
-        let wd = Vector3::new(wd4.0[0], wd4.0[1], wd4.0[2]);
-        quat_rate(&[l0, l1, l2, l3], &Vector3::new(w[0], w[1], w[2]), sys.orbit.rate_rad_s, sys.norm_gain_per_s, dy);
+        let q: Quat = [y[0], y[1], y[2], y[3]];
+        let w = Vector3::new(y[4], y[5], y[6]);
+        let z = dcm_row3(&q);
+        let m = self.k * z.cross(&(p.theta_kgm2 * z));
+        let wd = omega_dot(p, &w, &m);
+        let dp = m - w.cross(&Vector3::new(y[7], y[8], y[9]));
+        quat_rate(&q, &w, sys.orbit.rate_rad_s, sys.norm_gain_per_s, dy);
         dy[4] = wd.x;
         dy[5] = wd.y;
         dy[6] = wd.z;
-        dy[7] = dp4.0[0];
-        dy[8] = dp4.0[1];
-        dy[9] = dp4.0[2];
+        dy[7] = dp.x;
+        dy[8] = dp.y;
+        dy[9] = dp.z;
         Ok(())
     }
 

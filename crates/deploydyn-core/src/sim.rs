@@ -885,13 +885,12 @@ fn integrate<const N: usize, S: OdeSystem<N, Error = CoreError>>(
     obs: &mut Observer,
     simd: bool,
 ) -> Result<SolveStats, SolveError<CoreError>> {
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = simd;
+    #[cfg_attr(not(target_arch = "x86_64"), allow(unused_variables))]
+    let avx2 = avx2_enabled(simd);
     match method {
         #[cfg(target_arch = "x86_64")]
-        Method::Rk4 if simd && simd_allowed() && std::is_x86_feature_detected!("avx2") => {
-            // SAFETY: the CPU supports AVX2 (checked just above), the only requirement of
-            // `rk4_avx2`.
+        Method::Rk4 if avx2 => {
+            // SAFETY: the CPU supports AVX2 (`avx2_enabled`), the only requirement of `rk4_avx2`.
             unsafe { rk4_avx2(sys, y0, s.step_s, times, obs) }
         }
         Method::Rk4 => rk4(sys, y0, s.step_s, times, |t, y| obs.observe(t, y)),
@@ -906,8 +905,8 @@ fn integrate<const N: usize, S: OdeSystem<N, Error = CoreError>>(
                 n_err: STATE_DIM,
             };
             #[cfg(target_arch = "x86_64")]
-            if simd && simd_allowed() && std::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU supports AVX2 (checked just above).
+            if avx2 {
+                // SAFETY: the CPU supports AVX2 (`avx2_enabled`).
                 let mut sys = unsafe { Avx2::new(sys) };
                 return dop853(&mut sys, y0, times, breakpoints, &opts, |t, y| obs.observe(t, y));
             }
@@ -916,10 +915,18 @@ fn integrate<const N: usize, S: OdeSystem<N, Error = CoreError>>(
     }
 }
 
-/// False when `DEPLOYDYN_NO_SIMD` is set (to rule the AVX2 paths out).
-#[cfg(target_arch = "x86_64")]
-fn simd_allowed() -> bool {
-    std::env::var_os("DEPLOYDYN_NO_SIMD").is_none()
+/// Whether a run takes the AVX2 paths: asked for (`RunOptions::simd`), not ruled out by
+/// `DEPLOYDYN_NO_SIMD` in the environment, and the CPU has AVX2.
+fn avx2_enabled(simd: bool) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        simd && std::env::var_os("DEPLOYDYN_NO_SIMD").is_none() && std::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = simd;
+        false
+    }
 }
 
 /// The RK4 loop (attitude state, with or without the impulse) compiled for AVX2. It calls

@@ -10,7 +10,8 @@
 use core::arch::x86_64::*;
 
 use crate::mass::SystemProps;
-use nalgebra::Matrix3;
+use crate::math::{dcm_row2, dcm_row3};
+use nalgebra::{Matrix3, Vector3};
 
 /// Lanes `[y, z, x, ·]`.
 #[inline]
@@ -65,6 +66,25 @@ fn set3(x: f64, y: f64, z: f64) -> __m256d {
     _mm256_set_pd(0.0, z, y, x)
 }
 
+/// Lanes 0..3 from a `Vector3`.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn vec3(v: &Vector3<f64>) -> __m256d {
+    set3(v.x, v.y, v.z)
+}
+
+/// `ω̇ = (Θ^C)⁻¹ (m − Θ̇^C ω − ω × (Θ^C ω + K_r^C) − K̇_r^C)` as `dynamics::omega_dot` evaluates it.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn omega_dot(p: &SystemProps, w: __m256d, m: __m256d) -> [f64; 4] {
+    let h = _mm256_add_pd(mat(&p.theta_kgm2, w), vec3(&p.kr_kgm2_s));
+    let rhs = _mm256_sub_pd(
+        _mm256_sub_pd(_mm256_sub_pd(m, mat(&p.theta_dot_kgm2_s, w)), cross(w, h)),
+        vec3(&p.kr_dot_kgm2_s2),
+    );
+    lanes(mat(&p.theta_inv, rhs))
+}
+
 #[inline]
 #[target_feature(enable = "avx2")]
 fn lanes(v: __m256d) -> [f64; 4] {
@@ -80,8 +100,7 @@ fn lanes(v: __m256d) -> [f64; 4] {
 #[target_feature(enable = "avx2")]
 fn kinematics(w: __m256d, orbit_rate: f64, norm_gain: f64, y: &[f64], dy: &mut [f64]) {
     let (l0, l1, l2, l3) = (y[0], y[1], y[2], y[3]);
-    let row2 = set3(2.0 * (l1 * l2 + l0 * l3), l0 * l0 - l1 * l1 + l2 * l2 - l3 * l3, 2.0 * (l2 * l3 - l0 * l1));
-    let wr = _mm256_sub_pd(w, _mm256_mul_pd(_mm256_set1_pd(orbit_rate), row2));
+    let wr = _mm256_sub_pd(w, _mm256_mul_pd(_mm256_set1_pd(orbit_rate), vec3(&dcm_row2(&[l0, l1, l2, l3]))));
     let qv = set3(l1, l2, l3);
     let wrl = lanes(wr);
     let prod_s = -(l1 * wrl[0] + l2 * wrl[1] + l3 * wrl[2]);
@@ -101,12 +120,7 @@ fn kinematics(w: __m256d, orbit_rate: f64, norm_gain: f64, y: &[f64], dy: &mut [
 pub(crate) fn free_rhs(p: &SystemProps, orbit_rate: f64, norm_gain: f64, y: &[f64; 7], dy: &mut [f64; 7]) {
     // SAFETY: y[3..7] lies inside the seven values.
     let w = _mm256_permute4x64_pd::<0b00_11_10_01>(unsafe { _mm256_loadu_pd(y.as_ptr().add(3)) });
-    let kr = set3(p.kr_kgm2_s.x, p.kr_kgm2_s.y, p.kr_kgm2_s.z);
-    let krd = set3(p.kr_dot_kgm2_s2.x, p.kr_dot_kgm2_s2.y, p.kr_dot_kgm2_s2.z);
-    let h = _mm256_add_pd(mat(&p.theta_kgm2, w), kr);
-    let rhs =
-        _mm256_sub_pd(_mm256_sub_pd(_mm256_sub_pd(_mm256_setzero_pd(), mat(&p.theta_dot_kgm2_s, w)), cross(w, h)), krd);
-    let wd = lanes(mat(&p.theta_inv, rhs));
+    let wd = omega_dot(p, w, _mm256_setzero_pd());
     kinematics(w, orbit_rate, norm_gain, y, dy);
     dy[4] = wd[0];
     dy[5] = wd[1];
@@ -125,19 +139,13 @@ pub(crate) fn gg_impulse_rhs(
     y: &[f64; 10],
     dy: &mut [f64; 10],
 ) {
-    let (l0, l1, l2, l3) = (y[0], y[1], y[2], y[3]);
     // SAFETY: y[4..8] and y[6..10] lie inside the ten values.
     let (w, p6) = unsafe { (_mm256_loadu_pd(y.as_ptr().add(4)), _mm256_loadu_pd(y.as_ptr().add(6))) };
     // [y6, y7, y8, y9] -> [y7, y8, y9, ·]
     let pb = _mm256_permute4x64_pd::<0b00_11_10_01>(p6);
-    let z = set3(2.0 * (l1 * l3 - l0 * l2), 2.0 * (l2 * l3 + l0 * l1), l0 * l0 - l1 * l1 - l2 * l2 + l3 * l3);
-    let kr = set3(p.kr_kgm2_s.x, p.kr_kgm2_s.y, p.kr_kgm2_s.z);
-    let krd = set3(p.kr_dot_kgm2_s2.x, p.kr_dot_kgm2_s2.y, p.kr_dot_kgm2_s2.z);
-    let h = _mm256_add_pd(mat(&p.theta_kgm2, w), kr);
-    let tz = mat(&p.theta_kgm2, z);
-    let m = _mm256_mul_pd(_mm256_set1_pd(k), cross(z, tz));
-    let rhs = _mm256_sub_pd(_mm256_sub_pd(_mm256_sub_pd(m, mat(&p.theta_dot_kgm2_s, w)), cross(w, h)), krd);
-    let wd = lanes(mat(&p.theta_inv, rhs));
+    let z = vec3(&dcm_row3(&[y[0], y[1], y[2], y[3]]));
+    let m = _mm256_mul_pd(_mm256_set1_pd(k), cross(z, mat(&p.theta_kgm2, z)));
+    let wd = omega_dot(p, w, m);
     let dp = lanes(_mm256_sub_pd(m, cross(w, pb)));
     kinematics(w, orbit_rate, norm_gain, y, dy);
     dy[4] = wd[0];

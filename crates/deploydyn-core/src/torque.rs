@@ -96,7 +96,7 @@ impl TorqueModel for GravityGradient {
 pub fn zenith_b(q_ob: &Quat) -> Vector3<f64> {
     let (l0, l1, l2, l3) = (q_ob[0], q_ob[1], q_ob[2], q_ob[3]);
     let inv_n2 = 1.0 / (l0 * l0 + l1 * l1 + l2 * l2 + l3 * l3);
-    Vector3::new(2.0 * (l1 * l3 - l0 * l2), 2.0 * (l2 * l3 + l0 * l1), l0 * l0 - l1 * l1 - l2 * l2 + l3 * l3) * inv_n2
+    crate::math::dcm_row3(q_ob) * inv_n2
 }
 
 /// Orbit-normal unit vector (the y axis of O) in B components: the second row of R(Λ)
@@ -105,7 +105,7 @@ pub fn zenith_b(q_ob: &Quat) -> Vector3<f64> {
 pub fn orbit_normal_b(q_ob: &Quat) -> Vector3<f64> {
     let (l0, l1, l2, l3) = (q_ob[0], q_ob[1], q_ob[2], q_ob[3]);
     let inv_n2 = 1.0 / (l0 * l0 + l1 * l1 + l2 * l2 + l3 * l3);
-    Vector3::new(2.0 * (l1 * l2 + l0 * l3), l0 * l0 - l1 * l1 + l2 * l2 - l3 * l3, 2.0 * (l2 * l3 - l0 * l1)) * inv_n2
+    crate::math::dcm_row2(q_ob) * inv_n2
 }
 
 /// Jacobi integral of the restricted attitude problem in the orbital frame [J]:

@@ -94,6 +94,14 @@ pub fn dcm_row2(q: &Quat) -> Vector3<f64> {
     Vector3::new(2.0 * (l1 * l2 + l0 * l3), l0 * l0 - l1 * l1 + l2 * l2 - l3 * l3, 2.0 * (l2 * l3 - l0 * l1))
 }
 
+/// Third row of `R(Λ)`: the A-frame z axis (the local zenith) expressed in B (not divided by
+/// |Λ|²; [`crate::torque::zenith_b`] is the normalised one).
+#[inline]
+pub fn dcm_row3(q: &Quat) -> Vector3<f64> {
+    let (l0, l1, l2, l3) = (q[0], q[1], q[2], q[3]);
+    Vector3::new(2.0 * (l1 * l3 - l0 * l2), 2.0 * (l2 * l3 + l0 * l1), l0 * l0 - l1 * l1 - l2 * l2 + l3 * l3)
+}
+
 /// Krylov angles (roll φ about x, pitch ϑ about y, yaw ψ about z; radians) to the quaternion
 /// `Λ = M ∘ N ∘ P`, `M = cos(ϑ/2) + i2 sin(ϑ/2)`, `N = cos(φ/2) + i1 sin(φ/2)`,
 /// `P = cos(ψ/2) + i3 sin(ψ/2)`, i.e. `R = Ry(ϑ) Rx(φ) Rz(ψ)` (corrected eq. 6 of the paper).
