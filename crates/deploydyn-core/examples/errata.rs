@@ -4,7 +4,7 @@
 use deploydyn_core::mass::bodies::{Bodies, Body, CustomBody, NamedBody};
 use deploydyn_core::mass::law::Law;
 use deploydyn_core::mass::ring::RingAntenna;
-use deploydyn_core::mass::{CarriedBody, DeploymentState, MassProps, MassPropsProvider};
+use deploydyn_core::mass::{CarriedBody, DeploymentState, KindName, MassProps, MassPropsProvider};
 use deploydyn_core::scenario::Method;
 use deploydyn_core::sim::{run_with, RunOptions};
 use deploydyn_core::ScenarioSpec;
@@ -97,10 +97,13 @@ impl MassPropsProvider for Wrapped {
     }
 }
 
-impl CarriedBody for Wrapped {
+impl KindName for Wrapped {
     fn kind(&self) -> &'static str {
         "ring"
     }
+}
+
+impl CarriedBody for Wrapped {
     fn law(&self) -> Option<&Law> {
         self.ring.law()
     }

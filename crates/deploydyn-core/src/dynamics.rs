@@ -13,6 +13,7 @@ use crate::integrate::OdeSystem;
 use crate::mass::{Carrier, MassPropsProvider, SystemProps};
 use crate::math::{dcm_from_quat, dcm_row2, dcm_row3, quat_normalized, Quat};
 use crate::orbit::CircularOrbit;
+use crate::torque::TorqueTerm;
 use nalgebra::Vector3;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -26,41 +27,6 @@ pub const STATE_DIM_IMPULSE: usize = 10;
 
 /// How often (in integration steps) the cancellation flag is read.
 const CANCEL_CHECK_EVERY: u64 = 1024;
-
-/// External torque about C in B axes [N m]; the hook for gravity gradient, control, etc.
-pub trait TorqueModel: Send + Sync {
-    /// Torque at time `t_s` for attitude `q_ob` (O→B) and body rate `omega_b`.
-    fn torque_b_nm(&self, t_s: f64, q_ob: &Quat, omega_b: &Vector3<f64>, props: &SystemProps) -> Vector3<f64>;
-}
-
-/// One external torque about C. The built-in models are enum variants (no virtual call);
-/// `Custom` takes any [`TorqueModel`].
-pub enum TorqueTerm {
-    /// A torque constant in body axes [N m].
-    ConstantBody(Vector3<f64>),
-    /// The gravity-gradient torque of the circular orbit, `3ω_o² ẑ × (Θ^C ẑ)` with the
-    /// time-varying `Θ^C` ([`crate::torque`]).
-    GravityGradient {
-        /// Orbital rate ω_o [rad/s].
-        rate_rad_s: f64,
-    },
-    /// A user model.
-    Custom(Box<dyn TorqueModel>),
-}
-
-impl TorqueTerm {
-    /// The torque in B [N m].
-    #[inline]
-    pub fn torque_b_nm(&self, t: f64, q: &Quat, w: &Vector3<f64>, p: &SystemProps) -> Vector3<f64> {
-        match self {
-            TorqueTerm::ConstantBody(m) => *m,
-            TorqueTerm::GravityGradient { rate_rad_s } => {
-                crate::torque::gravity_gradient_b(q, &p.theta_kgm2, *rate_rad_s)
-            }
-            TorqueTerm::Custom(m) => m.torque_b_nm(t, q, w, p),
-        }
-    }
-}
 
 /// Two-entry cache of the aggregated mass properties keyed by the exact stage time: RK4 asks
 /// for t, t + h/2 (twice) and t + h, and the next step starts where this one ended, so each

@@ -1,4 +1,5 @@
-//! Errors of the core. User input never panics: it becomes a [`CoreError`].
+//! Errors of the core and the value formatters their messages use. User input never panics: it
+//! becomes a [`CoreError`]. This module sits at the bottom of the crate: it imports nothing of it.
 
 /// Every way the core can refuse input or stop a run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -52,5 +53,71 @@ impl CoreError {
             problem: problem.into(),
             allowed: allowed.into(),
         }
+    }
+}
+
+/// A float as Python's `repr` writes it (`-1.0`, `0.3`, `1e+300`): messages read the same from
+/// the core and from the Python layer.
+pub fn fmt_val(v: f64) -> String {
+    if v.is_nan() {
+        return "nan".into();
+    }
+    if v.is_infinite() {
+        return if v > 0.0 { "inf".into() } else { "-inf".into() };
+    }
+    let a = v.abs();
+    if a != 0.0 && !(1e-4..1e16).contains(&a) {
+        let s = format!("{v:e}");
+        // Rust writes 1e300 / 1e-5; Python writes 1e+300 / 1e-05.
+        if let Some((m, e)) = s.split_once('e') {
+            let (sign, digits) = if let Some(d) = e.strip_prefix('-') { ("-", d) } else { ("+", e) };
+            let digits = if digits.len() < 2 { format!("0{digits}") } else { digits.to_string() };
+            return format!("{m}e{sign}{digits}");
+        }
+        return s;
+    }
+    format!("{v:?}")
+}
+
+/// A string as Python's `repr` writes it (`'next tuesday'`).
+pub fn fmt_str(v: &str) -> String {
+    let mut out = String::from("'");
+    for c in v.chars() {
+        match c {
+            '\\' => out.push_str("\\\\"),
+            '\'' => out.push_str("\\'"),
+            '\n' => out.push_str("\\n"),
+            c if c.is_control() => out.push_str(&format!("\\x{:02x}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out.push('\'');
+    out
+}
+
+/// A float with 4 significant digits as Python's `%.4g` writes large and small ones
+/// (`1e+10`, `2e+09`, `0.0005`).
+pub fn fmt_g4(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return fmt_val(v);
+    }
+    let e = v.abs().log10().floor() as i32;
+    if (-5..4).contains(&e) {
+        let s = format!("{:.*}", (3 - e).max(0) as usize, v);
+        let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
+        return s;
+    }
+    let m = v / 10f64.powi(e);
+    let ms = format!("{m:.3}");
+    let ms = ms.trim_end_matches('0').trim_end_matches('.');
+    format!("{ms}e{}{:02}", if e < 0 { '-' } else { '+' }, e.abs())
+}
+
+/// A bound as the schema prints it (`0`, `0.5`, `180`).
+pub fn fmt_num(v: f64) -> String {
+    if v == v.trunc() && v.abs() < 1e15 {
+        format!("{}", v as i64)
+    } else {
+        fmt_val(v)
     }
 }

@@ -28,19 +28,23 @@
 //!   carrier and every carried body ([`mass::SystemProps::aggregate`]).
 //!
 //! ## Layout
-//! [`math`] (jets, quaternions, Krylov angles) → [`mass`] (providers, ring deployer, drum law,
-//! aggregation) → [`dynamics`] (equations of motion) ; [`integrate`] knows only
-//! [`integrate::OdeSystem`]; [`torque`] (gravity gradient, Jacobi integral) plugs into
-//! [`dynamics::TorqueModel`]; [`scenario`] and [`sim`] wire them together.
+//! The modules form layers; none imports one above it (checked by `tests/module_graph.rs`):
+//! [`error`] (errors, value formatters) → [`keys`] (the schema row type) → [`math`] (jets,
+//! quaternions, Krylov angles) → [`mass`] (mass properties and their aggregation; the body kinds,
+//! one file each, in [`mass::kinds`], with their scenario structs, schema rows, rules, providers
+//! and drawings) → [`schema`] (the table of every key) → [`orbit`] → [`torque`] (torque terms,
+//! gravity gradient, Jacobi integral) → [`dynamics`] (equations of motion); [`integrate`] knows
+//! only [`integrate::OdeSystem`]; [`scenario`] (the scenario, its checks) and [`sim`] (the run,
+//! its observer, summary and batches) wire them together.
 
 #![warn(missing_docs)]
 // `!(x > 0.0)` is how we reject NaN together with out-of-range values; keep it readable.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-pub mod bodyspec;
 pub mod dynamics;
 pub mod error;
 pub mod integrate;
+pub mod keys;
 pub mod mass;
 pub mod math;
 pub mod orbit;

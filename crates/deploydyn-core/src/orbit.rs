@@ -82,7 +82,7 @@ pub fn inertial_attitude(orbit: &CircularOrbit, t_s: &[f64], q_ob: &[Quat]) -> V
 pub fn check_epoch(text: &str) -> Result<(), CoreError> {
     let allowed = "an ISO 8601 UTC date-time from 1957 to 2500, e.g. \"2026-01-01T00:00:00\" (no offset, Z or +00:00)";
     let bad =
-        |problem: &str| Err(CoreError::config("simulation.epoch_utc", crate::schema::fmt_str(text), problem, allowed));
+        |problem: &str| Err(CoreError::config("simulation.epoch_utc", crate::error::fmt_str(text), problem, allowed));
     let mut t = text.trim();
     if t != text || t.is_empty() {
         return bad("is not an ISO 8601 date-time");

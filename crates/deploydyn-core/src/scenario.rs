@@ -5,35 +5,18 @@
 //! checks here guarantee that whatever reaches the engine is finite and physical, so the engine
 //! never panics on user input.
 
-pub use crate::bodyspec::BodySpec;
-use crate::error::CoreError;
-use crate::mass::bodies::{Bodies, Body, NamedBody};
+use crate::error::{fmt_g4, fmt_str, fmt_val, CoreError};
+use crate::mass::bodies::{Bodies, NamedBody};
+use crate::mass::ctx::Ctx;
+pub use crate::mass::kinds::ring::DeploymentSpec;
+use crate::mass::kinds::ring::{self, RingAntenna, RingAntennaParams};
+pub use crate::mass::kinds::BodySpec;
 use crate::mass::law::RampShape;
-use crate::mass::ring::{DeploymentTiming, RingAntenna, RingAntennaParams};
+pub use crate::mass::rigid::{check_inertia, InertiaSpec};
 use crate::mass::{CarriedBody, Carrier};
-use crate::schema::{self, fmt_val};
-use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+use crate::schema;
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
-
-/// Inertia given as principal moments or as a full 3×3 tensor.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum InertiaSpec {
-    /// `[Jxx, Jyy, Jzz]` principal moments about C1 [kg m²].
-    Principal([f64; 3]),
-    /// Full symmetric tensor about C1 [kg m²] (off-diagonals are tensor entries).
-    Full([[f64; 3]; 3]),
-}
-
-impl InertiaSpec {
-    /// As a matrix.
-    pub fn matrix(&self) -> Matrix3<f64> {
-        match self {
-            InertiaSpec::Principal(d) => Matrix3::from_diagonal(&Vector3::new(d[0], d[1], d[2])),
-            InertiaSpec::Full(m) => Matrix3::from_fn(|i, j| m[i][j]),
-        }
-    }
-}
 
 /// `[spacecraft]`: the carrier (bus + drum), origin C1 at its centre of mass.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -53,21 +36,6 @@ pub struct SpacecraftSpec {
 
 /// `[antenna]`: the ring antenna unwound from a tape drum (the provider's own parameters).
 pub type AntennaSpec = RingAntennaParams;
-
-/// `[deployment]`: timing of the drum-angle programme of the `[antenna]` shorthand.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct DeploymentSpec {
-    /// t0 [s].
-    pub start_s: f64,
-    /// T [s].
-    pub duration_s: f64,
-    /// τ [s].
-    pub ramp_s: f64,
-    /// Ramp shape (`"septic"` | `"cycloidal"`).
-    #[serde(default)]
-    pub ramp_shape: RampShape,
-}
 
 /// `[orbit]`: circular orbit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -320,84 +288,15 @@ fn vec_finite(path: &str, v: &[f64]) -> Result<(), CoreError> {
     Ok(())
 }
 
-fn vec_bounded(path: &str, v: &[f64], limit: f64) -> Result<(), CoreError> {
-    vec_finite(path, v)?;
-    for (i, x) in v.iter().enumerate() {
-        if x.abs() > limit {
-            return Err(CoreError::config(
-                format!("{path}[{i}]"),
-                fmt_val(*x),
-                format!("exceeds {} in magnitude", fmt_val(limit)),
-                format!("|value| <= {}", fmt_val(limit)),
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// Check an inertia given as moments or a tensor: finite, symmetric, positive definite, and
-/// satisfying the triangle inequalities of a physical body. `shown` names the key.
-pub fn check_inertia(
-    shown: &str,
-    schema_path: &str,
-    inertia: &InertiaSpec,
-    allow_flat: bool,
-) -> Result<Matrix3<f64>, CoreError> {
-    let allowed = schema::allowed(schema_path);
-    let text = match inertia {
-        InertiaSpec::Principal(d) => format!("{d:?}"),
-        InertiaSpec::Full(m) => format!("{m:?}"),
-    };
-    let bad = |problem: String| Err(CoreError::config(shown, &text, problem, allowed.clone()));
-    let j = inertia.matrix();
-    for (i, x) in j.iter().enumerate() {
-        if !x.is_finite() {
-            return Err(CoreError::config(format!("{shown}[{}]", i), fmt_val(*x), "is not finite", allowed.clone()));
-        }
-    }
-    let scale = j.abs().max();
-    if scale > 1e12 {
-        return bad(format!("has entries above 1e12 kg m^2 ({})", fmt_val(scale)));
-    }
-    if let InertiaSpec::Principal(d) = inertia {
-        for (i, m) in d.iter().enumerate() {
-            if !(*m > 0.0 || (allow_flat && *m == 0.0)) {
-                return Err(CoreError::config(format!("{shown}[{i}]"), fmt_val(*m), "must be > 0", allowed.clone()));
-            }
-        }
-    }
-    for (r, c) in [(0, 1), (0, 2), (1, 2)] {
-        if (j[(r, c)] - j[(c, r)]).abs() > 1e-9 * scale {
-            return bad(format!(
-                "is not symmetric: [{r}][{c}]={} but [{c}][{r}]={} (relative tolerance 1e-9)",
-                fmt_val(j[(r, c)]),
-                fmt_val(j[(c, r)])
-            ));
-        }
-    }
-    let sym = (j + j.transpose()) * 0.5;
-    let mut e: Vec<f64> = SymmetricEigen::new(sym).eigenvalues.iter().copied().collect();
-    e.sort_by(|a, b| a.total_cmp(b));
-    if !(e[0] > 0.0 || (allow_flat && e[0] >= -1e-12 * scale)) {
-        return bad(format!("is not positive definite (eigenvalues {e:?})"));
-    }
-    let total = e.iter().map(|x| x.abs()).sum::<f64>();
-    if e[2] > e[0] + e[1] + 1e-12 * total {
-        return bad(format!(
-            "violates the triangle inequality: the largest principal moment {} exceeds the sum of the other two ({})",
-            fmt_val(e[2]),
-            fmt_val(e[0] + e[1])
-        ));
-    }
-    Ok(sym)
-}
-
 /// What a validated scenario says about itself beyond errors: warnings for settings that are
-/// allowed but probably not meant (a law cut off by `t_end_s`, one that never starts).
+/// allowed but probably not meant (a law cut off by `t_end_s`, one that never starts), and its
+/// carried bodies, built once by the check and reused by the run.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Checked {
     /// One line each, `key.path: what`.
     pub warnings: Vec<String>,
+    /// The carried bodies, built and checked.
+    pub bodies: Bodies,
 }
 
 impl ScenarioSpec {
@@ -511,61 +410,51 @@ impl ScenarioSpec {
         Ok(self.output.zenith_axis.unit_b())
     }
 
-    /// The ring of the `[antenna]` shorthand, if any (built and checked).
-    pub fn ring(&self) -> Result<Option<RingAntenna>, CoreError> {
-        let Some(a) = &self.antenna else { return Ok(None) };
-        let d = self.deployment.as_ref().ok_or_else(|| {
-            CoreError::config("deployment", "(missing)", "is required with [antenna]", "a [deployment] table")
-        })?;
-        chk("antenna.tape_linear_density_kg_m", a.tape_linear_density_kg_m)?;
-        chk("antenna.tape_thickness_m", a.tape_thickness_m)?;
-        chk("antenna.tape_width_m", a.tape_width_m)?;
-        chk("antenna.ring_radius_m", a.ring_radius_m)?;
-        chk("antenna.drum_core_radius_m", a.drum_core_radius_m)?;
-        chk("antenna.drum_inertia_kgm2", a.drum_inertia_kgm2)?;
-        vec_bounded("antenna.drum_center_m", a.drum_center_m.as_slice(), schema::MAX_LENGTH_M)?;
-        crate::bodyspec::check_thickness(
-            "antenna.tape_thickness_m",
-            "antenna.drum_core_radius_m",
-            a.tape_thickness_m,
-            a.drum_core_radius_m,
-        )?;
-        chk("deployment.start_s", d.start_s)?;
-        chk("deployment.duration_s", d.duration_s)?;
-        chk("deployment.ramp_s", d.ramp_s)?;
-        if !(d.ramp_s <= 0.5 * d.duration_s) {
-            return Err(CoreError::config(
-                "deployment.ramp_s",
-                fmt_val(d.ramp_s),
-                format!("exceeds half of deployment.duration_s ({})", fmt_val(d.duration_s)),
-                format!("0 < ramp_s <= {} s", fmt_val(0.5 * d.duration_s)),
-            ));
-        }
-        let params = *a;
-        let timing =
-            DeploymentTiming { start_s: d.start_s, duration_s: d.duration_s, ramp_s: d.ramp_s, shape: d.ramp_shape };
-        crate::bodyspec::build_ring(params, crate::bodyspec::deployment_law(&timing), "antenna.ring_radius_m").map(Some)
-    }
-
-    /// Every carried body: the `[antenna]` shorthand (named `antenna`) first, then `[[bodies]]`.
-    pub fn bodies(&self) -> Result<Bodies, CoreError> {
-        let mut items = vec![];
-        if let Some(r) = self.ring()? {
-            items.push(NamedBody { name: "antenna".into(), body: Body::Ring(r) });
-        } else if self.deployment.is_some() {
-            return Err(CoreError::config(
+    /// The `[antenna]` + `[deployment]` shorthand as the ring body it stands for
+    /// (`bodies[0] = ring "antenna"`), if given. A `[deployment]` without `[antenna]`, or the
+    /// reverse, is an error.
+    pub fn shorthand_ring(&self) -> Result<Option<ring::RingSpec>, CoreError> {
+        match (&self.antenna, &self.deployment) {
+            (Some(a), Some(d)) => Ok(Some(ring::desugar(a, d))),
+            (Some(_), None) => {
+                Err(CoreError::config("deployment", "(missing)", "is required with [antenna]", "a [deployment] table"))
+            }
+            (None, Some(_)) => Err(CoreError::config(
                 "deployment",
                 "(given)",
                 "has no effect without [antenna]",
                 "an [antenna] table with it, or [[bodies]] with their own [bodies.law]",
-            ));
+            )),
+            (None, None) => Ok(None),
+        }
+    }
+
+    /// The ring of the `[antenna]` shorthand, if any (built and checked).
+    pub fn ring(&self) -> Result<Option<RingAntenna>, CoreError> {
+        let Some(spec) = self.shorthand_ring()? else { return Ok(None) };
+        let b = crate::mass::kinds::BuildCtx {
+            ctx: Ctx::shorthand(ring::SHORTHAND_GROUPS),
+            base_dir: None,
+            carrier_inertia_kgm2: self.spacecraft.inertia_kgm2.matrix(),
+        };
+        ring::build(&spec, &b).map(Some)
+    }
+
+    /// Every carried body, built and checked: the `[antenna]` shorthand (the ring named
+    /// `antenna`) first, then `[[bodies]]`. Names are unique.
+    pub fn bodies(&self) -> Result<Bodies, CoreError> {
+        let carrier = self.spacecraft.inertia_kgm2.matrix();
+        let mut items: Vec<NamedBody> = vec![];
+        if let Some(spec) = self.shorthand_ring()? {
+            let b = BodySpec::Ring(spec);
+            items.push(b.build(Some(Ctx::shorthand(ring::SHORTHAND_GROUPS)), None, carrier)?);
         }
         for b in &self.bodies {
-            let nb = b.build(self.simulation.t_end_s, None)?;
-            if items.iter().any(|x: &NamedBody| x.name == nb.name) {
+            let nb = b.build(None, None, carrier)?;
+            if items.iter().any(|x| x.name == nb.name) {
                 return Err(CoreError::config(
                     format!("bodies.{}.name", nb.name),
-                    schema::fmt_str(&nb.name),
+                    fmt_str(&nb.name),
                     if nb.name == "antenna" {
                         "duplicates the body of the [antenna] table"
                     } else {
@@ -585,24 +474,39 @@ impl ScenarioSpec {
     }
 
     /// Validate every rule (bounds from [`crate::schema`], cross-key rules, the bodies, the row
-    /// and step limits) and collect the warnings.
+    /// and step limits), build the bodies once and collect the warnings.
     pub fn check(&self, max_rows: u64) -> Result<Checked, CoreError> {
+        self.check_spacecraft()?;
+        self.check_orbit_initial_output()?;
+        self.check_output_grid()?;
+        self.check_steps()?;
+        self.check_limits(max_rows)?;
+        let bodies = self.bodies()?;
+        let warnings = self.law_warnings(&bodies);
+        Ok(Checked { warnings, bodies })
+    }
+
+    fn check_spacecraft(&self) -> Result<(), CoreError> {
         let sc = &self.spacecraft;
         chk("spacecraft.mass_kg", sc.mass_kg)?;
-        check_inertia("spacecraft.inertia_kgm2", "spacecraft.inertia_kgm2", &sc.inertia_kgm2, false)?;
+        check_inertia("spacecraft.inertia_kgm2", &schema::allowed("spacecraft.inertia_kgm2"), &sc.inertia_kgm2, false)?;
         for (key, v) in [("spacecraft.name", &sc.name), ("spacecraft.id", &sc.id)] {
             if v.trim().is_empty() {
-                return Err(CoreError::config(key, schema::fmt_str(v), "is empty", "a non-empty ASCII string"));
+                return Err(CoreError::config(key, fmt_str(v), "is empty", "a non-empty ASCII string"));
             }
             if !v.chars().all(|c| c.is_ascii() && !c.is_ascii_control()) {
                 return Err(CoreError::config(
                     key,
-                    schema::fmt_str(v),
+                    fmt_str(v),
                     "is not printable ASCII (the CCSDS AEM is ASCII)",
                     "printable ASCII characters",
                 ));
             }
         }
+        Ok(())
+    }
+
+    fn check_orbit_initial_output(&self) -> Result<(), CoreError> {
         let o = &self.orbit;
         chk("orbit.altitude_m", o.altitude_m)?;
         chk("orbit.inclination_deg", o.inclination_deg)?;
@@ -616,6 +520,11 @@ impl ScenarioSpec {
         if let Some(t) = &self.output.target_krylov_deg {
             vec_finite("output.target_krylov_deg", t)?;
         }
+        Ok(())
+    }
+
+    /// The simulation keys' bounds and the output grid: rows at k·Δ, Δ dividing t_end.
+    fn check_output_grid(&self) -> Result<(), CoreError> {
         let s = &self.simulation;
         chk("simulation.t_end_s", s.t_end_s)?;
         chk("simulation.step_s", s.step_s)?;
@@ -643,11 +552,7 @@ impl ScenarioSpec {
             return Err(CoreError::config(
                 "simulation.output_step_s",
                 fmt_val(s.output_step_s),
-                format!(
-                    "does not divide simulation.t_end_s = {} ({} output intervals)",
-                    fmt_val(s.t_end_s),
-                    schema::fmt_g4(r)
-                ),
+                format!("does not divide simulation.t_end_s = {} ({} output intervals)", fmt_val(s.t_end_s), fmt_g4(r)),
                 format!(
                     "a divisor of t_end_s such as {} or {} s, or t_end_s = {} or {} s",
                     fmt_val(round12(s.t_end_s / hi)),
@@ -657,6 +562,13 @@ impl ScenarioSpec {
                 ),
             ));
         }
+        Ok(())
+    }
+
+    /// The integration step against the grid, the floor of representable steps, the RK4
+    /// stability of the norm correction and the epoch.
+    fn check_steps(&self) -> Result<(), CoreError> {
+        let s = &self.simulation;
         if !(s.step_s <= s.output_step_s) {
             return Err(CoreError::config(
                 "simulation.step_s",
@@ -676,8 +588,7 @@ impl ScenarioSpec {
                 ));
             }
         }
-        let method = s.method;
-        if method == Method::Rk4 && !(s.norm_gain_per_s * s.step_s < 2.0) {
+        if s.method == Method::Rk4 && !(s.norm_gain_per_s * s.step_s < 2.0) {
             return Err(CoreError::config(
                 "simulation.norm_gain_per_s",
                 fmt_val(s.norm_gain_per_s),
@@ -690,6 +601,12 @@ impl ScenarioSpec {
             ));
         }
         crate::orbit::check_epoch(&s.epoch_utc)?;
+        Ok(())
+    }
+
+    /// The limits on output rows and RK4 steps.
+    fn check_limits(&self, max_rows: u64) -> Result<(), CoreError> {
+        let s = &self.simulation;
         let rows = self.n_output_rows();
         if rows > max_rows {
             return Err(CoreError::config(
@@ -702,7 +619,7 @@ impl ScenarioSpec {
                 format!("at most {max_rows} rows (raise the limit with --max-rows / max_rows=)"),
             ));
         }
-        if method == Method::Rk4 {
+        if s.method == Method::Rk4 {
             let steps = s.t_end_s / s.step_s;
             if steps > MAX_RK4_STEPS {
                 return Err(CoreError::config(
@@ -710,31 +627,20 @@ impl ScenarioSpec {
                     fmt_val(s.step_s),
                     format!(
                         "gives {} RK4 steps over t_end_s={} s, more than the limit of {} steps",
-                        schema::fmt_g4(steps),
+                        fmt_g4(steps),
                         fmt_val(s.t_end_s),
-                        schema::fmt_g4(MAX_RK4_STEPS)
+                        fmt_g4(MAX_RK4_STEPS)
                     ),
-                    format!("step_s >= {} s, or method = \"dop853\"", schema::fmt_g4(s.t_end_s / MAX_RK4_STEPS)),
+                    format!("step_s >= {} s, or method = \"dop853\"", fmt_g4(s.t_end_s / MAX_RK4_STEPS)),
                 ));
             }
         }
-        let bodies = self.bodies()?;
-        let j_carrier = sc.inertia_kgm2.matrix();
-        for nb in &bodies.items {
-            if let Body::Table(tb) = &nb.body {
-                if let Some(f) = tb.min_eigen_check(&j_carrier) {
-                    return Err(CoreError::config(
-                        format!("bodies.{}.file", nb.name),
-                        format!("row {} (t = {} s)", f.row, fmt_val(f.t_s)),
-                        format!(
-                            "gives, with the carrier, an inertia about C1 that is not positive definite (smallest eigenvalue {})",
-                            fmt_val(f.min_eigenvalue_kgm2)
-                        ),
-                        "table inertias that keep carrier + table positive definite at every row",
-                    ));
-                }
-            }
-        }
+        Ok(())
+    }
+
+    /// A programme that never starts before `t_end_s`, or is cut off by it.
+    fn law_warnings(&self, bodies: &Bodies) -> Vec<String> {
+        let s = &self.simulation;
         let mut warnings = vec![];
         for nb in &bodies.items {
             let (start, end) = nb.body.motion_span_s();
@@ -759,8 +665,39 @@ impl ScenarioSpec {
                 }
             }
         }
-        Ok(Checked { warnings })
+        warnings
     }
+}
+
+/// The schema as JSON: a list of key objects with `path, kinds, type, unit, required, gt, ge, lt,
+/// le, choices, extra, doc, allowed, default` (defaults of top-level keys from the paper
+/// scenario, of body keys from their rows).
+pub fn schema_json() -> String {
+    let paper: serde_json::Value = serde_json::from_str(&ScenarioSpec::paper().to_json()).unwrap_or_default();
+    let list: Vec<serde_json::Value> = schema::keys()
+        .iter()
+        .map(|kd| {
+            let mut v = serde_json::to_value(kd).unwrap_or_default();
+            let default = if kd.path.starts_with("bodies.") {
+                schema::row_default(kd).unwrap_or(serde_json::Value::Null)
+            } else {
+                let mut cur = &paper;
+                for part in kd.path.split('.') {
+                    cur = cur.get(part).unwrap_or(&serde_json::Value::Null);
+                }
+                match (kd.path, cur) {
+                    ("torque.gravity_gradient", serde_json::Value::Null) => serde_json::json!(false),
+                    _ => cur.clone(),
+                }
+            };
+            if let Some(o) = v.as_object_mut() {
+                o.insert("allowed".into(), serde_json::Value::String(kd.allowed()));
+                o.insert("default".into(), default);
+            }
+            v
+        })
+        .collect();
+    serde_json::to_string_pretty(&list).unwrap_or_else(|_| "[]".into())
 }
 
 /// The schema path of a message path (`bodies[2].law.shape` -> `bodies.*.law.shape`).

@@ -1,7 +1,8 @@
 //! Running one scenario: wiring the scenario to the dynamics, the integrator and the output
 //! table, and summarising the run.
 
-use crate::dynamics::{AttitudeDynamics, GravityGradientOnly, TorqueTerm, STATE_DIM, STATE_DIM_IMPULSE};
+use crate::dynamics::{AttitudeDynamics, GravityGradientOnly, STATE_DIM, STATE_DIM_IMPULSE};
+use crate::error::fmt_val;
 use crate::error::CoreError;
 use crate::integrate::dop853::{dop853, Dop853Options};
 use crate::integrate::rk4::rk4;
@@ -9,10 +10,10 @@ use crate::integrate::rk4::rk4;
 use crate::integrate::Avx2;
 use crate::integrate::{OdeSystem, SolveError, SolveStats};
 use crate::mass::bodies::Bodies;
-use crate::mass::{CarriedBody, MassPropsProvider};
+use crate::mass::{CarriedBody, KindName, MassPropsProvider};
 use crate::math::{dcm_from_quat, krylov_to_quat, quat_mul, quat_norm2, quat_normalized, quat_to_krylov, unwrap_angle};
 use crate::scenario::{Method, ScenarioSpec};
-use crate::schema::fmt_val;
+use crate::torque::TorqueTerm;
 use crate::torque::{gravity_gradient_b, jacobi_integral, zenith_angle_deg};
 use nalgebra::{Matrix3, Vector3};
 use serde_json::{json, Value};
@@ -756,7 +757,7 @@ pub fn run_with(
                 fmt_val(h),
                 h * fastest,
                 fastest,
-                crate::schema::fmt_g4(0.05 / fastest)
+                crate::error::fmt_g4(0.05 / fastest)
             ));
         }
         if h > min_ramp / 20.0 {
@@ -764,7 +765,7 @@ pub fn run_with(
                 "simulation.step_s: {} s is coarser than 1/20 of the shortest programme ramp ({} s): use step_s <= {} s",
                 fmt_val(h),
                 fmt_val(min_ramp),
-                crate::schema::fmt_g4(min_ramp / 20.0)
+                crate::error::fmt_g4(min_ramp / 20.0)
             ));
         }
     }

@@ -45,11 +45,43 @@
 //! frame rate times the angular momentum. For K_r = 0 it is the MODEL-NOTES expression. It is
 //! not conserved while Θ or K_r change (deployment).
 
-use crate::dynamics::TorqueModel;
 use crate::mass::SystemProps;
 use crate::math::Quat;
 use crate::orbit::CircularOrbit;
 use nalgebra::{Matrix3, Vector3};
+
+/// External torque about C in B axes [N m]; the hook for gravity gradient, control, etc.
+pub trait TorqueModel: Send + Sync {
+    /// Torque at time `t_s` for attitude `q_ob` (O→B) and body rate `omega_b`.
+    fn torque_b_nm(&self, t_s: f64, q_ob: &Quat, omega_b: &Vector3<f64>, props: &SystemProps) -> Vector3<f64>;
+}
+
+/// One external torque about C. The built-in models are enum variants (no virtual call);
+/// `Custom` takes any [`TorqueModel`].
+pub enum TorqueTerm {
+    /// A torque constant in body axes [N m].
+    ConstantBody(Vector3<f64>),
+    /// The gravity-gradient torque of the circular orbit, `3ω_o² ẑ × (Θ^C ẑ)` with the
+    /// time-varying `Θ^C` (this module).
+    GravityGradient {
+        /// Orbital rate ω_o [rad/s].
+        rate_rad_s: f64,
+    },
+    /// A user model.
+    Custom(Box<dyn TorqueModel>),
+}
+
+impl TorqueTerm {
+    /// The torque in B [N m].
+    #[inline]
+    pub fn torque_b_nm(&self, t: f64, q: &Quat, w: &Vector3<f64>, p: &SystemProps) -> Vector3<f64> {
+        match self {
+            TorqueTerm::ConstantBody(m) => *m,
+            TorqueTerm::GravityGradient { rate_rad_s } => gravity_gradient_b(q, &p.theta_kgm2, *rate_rad_s),
+            TorqueTerm::Custom(m) => m.torque_b_nm(t, q, w, p),
+        }
+    }
+}
 
 /// Gravity-gradient torque of the central field on a circular orbit about the system centre of
 /// mass C: `m^C = 3 ω_o² ẑ × (Θ^C ẑ)` [N m] in B, with the time-varying `Θ^C` of

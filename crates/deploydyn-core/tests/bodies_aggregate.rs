@@ -2,8 +2,9 @@
 //! and aggregated about the system centre of mass, against a direct sum over point masses
 //! about C.
 
-use deploydyn_core::mass::hinge::{Hinge, RigidBody};
+use deploydyn_core::mass::hinge::Hinge;
 use deploydyn_core::mass::law::{Law, RampLaw, RampShape, SplineLaw};
+use deploydyn_core::mass::rigid::RigidBody;
 use deploydyn_core::mass::slide::Slide;
 use deploydyn_core::mass::table::TableBody;
 use deploydyn_core::mass::{CarriedBody, Carrier, MassProps, MassPropsProvider, SystemProps};
@@ -22,18 +23,14 @@ fn hinge_slide_and_table_aggregate_like_point_masses_about_c() {
         axis,
         1.3,
         Law::Ramp(RampLaw { start_s: 0.0, duration_s: 20.0, ramp_s: 5.0, shape: RampShape::Cycloidal }),
-        "bodies[0]",
-    )
-    .unwrap();
+    );
     let (m2, c2, d2) = (0.7, Vector3::new(-0.4, 0.3, 0.5), Vector3::new(0.0, 0.0, 1.0));
     let slide = Slide::new(
         RigidBody { mass_kg: m2, inertia_kgm2: Matrix3::zeros(), cm_m: c2 },
         d2,
         2.0,
         Law::Spline(SplineLaw::new(0.0, 20.0, vec![1.0, 2.0, 1.0], "bodies[1].law").unwrap()),
-        "bodies[1]",
-    )
-    .unwrap();
+    );
     let times: Vec<f64> = (0..=4000).map(|i| i as f64 * 0.005).collect();
     let mut cols = vec![Vec::new(); 12];
     for &t in &times {

@@ -5,8 +5,11 @@
 //! Every test states its tolerance and the value measured when it was written. Run with
 //! `--release` (the whole file takes a few seconds).
 
-use deploydyn_core::bodyspec::{BodySpec, HingeBodySpec, LawShape, LawSpec, TableBodySpec};
+use deploydyn_core::mass::hinge::HingeSpec;
+use deploydyn_core::mass::kinds::BodySpec;
 use deploydyn_core::mass::law::{Law, RampLaw, RampShape};
+use deploydyn_core::mass::law::{LawShape, LawSpec};
+use deploydyn_core::mass::table::TableSpec;
 use deploydyn_core::mass::table::TABLE_BODY_COLUMNS;
 use deploydyn_core::mass::MassPropsProvider;
 use deploydyn_core::scenario::{InertiaSpec, Method};
@@ -123,8 +126,8 @@ fn septic(start_s: f64, duration_s: f64, ramp_s: f64) -> LawSpec {
 }
 
 /// The +x panel of the staged scenario: 2 kg, turned 90 deg about +y through [0.25, 0, 0.25].
-fn panel(law: LawSpec) -> HingeBodySpec {
-    HingeBodySpec {
+fn panel(law: LawSpec) -> HingeSpec {
+    HingeSpec {
         name: "panel_px".into(),
         mass_kg: 2.0,
         inertia_kgm2: InertiaSpec::Principal([0.05, 0.02, 0.07]),
@@ -445,7 +448,7 @@ fn staged_three_body_momentum() {
 #[test]
 fn table_body_reproduces_hinge_run() {
     let hinge = BodySpec::Hinge(panel(septic(10.0, 20.0, 5.0)));
-    let built = hinge.build(40.0, None).unwrap();
+    let built = hinge.build(None, None, nalgebra::Matrix3::identity()).unwrap();
     let mut text = String::from("# panel_px hinge, own mass properties about C1 every 10 ms\n");
     text.push_str(&TABLE_BODY_COLUMNS.join(","));
     text.push('\n');
@@ -462,7 +465,7 @@ fn table_body_reproduces_hinge_run() {
     let path = scratch("panel_table_body.csv");
     std::fs::write(&path, text).unwrap();
     let table =
-        BodySpec::Table(TableBodySpec { name: "panel_px".into(), mass_kg: 2.0, file: path.to_str().unwrap().into() });
+        BodySpec::Table(TableSpec { name: "panel_px".into(), mass_kg: 2.0, file: path.to_str().unwrap().into() });
     let (a, b) = (run(&one_panel(hinge), true).unwrap(), run(&one_panel(table), true).unwrap());
     assert_eq!(a.summary.status, RunStatus::Ok, "{:?}", a.summary.message);
     assert_eq!(b.summary.status, RunStatus::Ok, "{:?}", b.summary.message);

@@ -3,13 +3,14 @@
 //! the central field on a cloud of point masses). Orbit: circular, 600 km (ω_o = 1.0831e-3
 //! rad/s, period 5801 s). Run with `--release` (the whole file takes 0.3 s).
 
-use deploydyn_core::dynamics::{AttitudeDynamics, TorqueTerm, STATE_DIM};
+use deploydyn_core::dynamics::{AttitudeDynamics, STATE_DIM};
 use deploydyn_core::integrate::dop853::{dop853, Dop853Options};
 use deploydyn_core::integrate::rk4::rk4;
 use deploydyn_core::integrate::OdeSystem;
 use deploydyn_core::mass::{Carrier, MassProps, MassPropsProvider, NoBodies, SystemProps};
 use deploydyn_core::math::{krylov_to_quat, quat_mul, quat_to_krylov, unwrap_angle, Quat};
 use deploydyn_core::orbit::{CircularOrbit, MU_EARTH_M3_S2, R_EARTH_M};
+use deploydyn_core::torque::TorqueTerm;
 use deploydyn_core::torque::{jacobi_integral, GravityGradient};
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::{FRAC_PI_2, TAU};
@@ -369,7 +370,7 @@ fn torque_matches_exact_central_field_on_point_cloud() {
 /// Θ^{C1}: a carried point mass off C1 shifts C, and the torque follows the parallel-axis tensor.
 #[test]
 fn torque_model_uses_system_inertia_about_c() {
-    use deploydyn_core::dynamics::TorqueModel;
+    use deploydyn_core::torque::TorqueModel;
     let carrier = Carrier { mass_kg: 55.0, inertia_kgm2: full_inertia() };
     let (mp, pos) = (5.0, Vector3::new(1.0, 0.5, -0.8));
     let body = MassProps {

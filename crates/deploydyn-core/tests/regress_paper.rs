@@ -2,7 +2,7 @@
 //! other and the momentum invariant; the model's independent evidence is in tests/validation).
 use deploydyn_core::mass::bodies::{Bodies, Body, CustomBody, NamedBody};
 use deploydyn_core::mass::law::Law;
-use deploydyn_core::mass::{CarriedBody, MassProps, MassPropsProvider};
+use deploydyn_core::mass::{CarriedBody, KindName, MassProps, MassPropsProvider};
 use deploydyn_core::scenario::Method;
 use deploydyn_core::sim::{run_with, RunOptions};
 use deploydyn_core::{run, RunStatus, ScenarioSpec};
@@ -32,10 +32,13 @@ impl<P: MassPropsProvider> MassPropsProvider for Plain<P> {
         self.0.is_static()
     }
 }
-impl<P: MassPropsProvider> CarriedBody for Plain<P> {
+impl<P: MassPropsProvider> KindName for Plain<P> {
     fn kind(&self) -> &'static str {
         "test"
     }
+}
+
+impl<P: MassPropsProvider> CarriedBody for Plain<P> {
     fn law(&self) -> Option<&Law> {
         None
     }

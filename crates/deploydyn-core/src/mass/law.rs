@@ -1,3 +1,5 @@
+//! Programmes of the carried bodies, and the `[bodies.law]` keys and rules that build them.
+//!
 //! Prescribed drum-angle programme `ψ(t)`: opening ramp, coast at constant speed, closing ramp.
 //!
 //! With total drum turn Ψ, duration T, ramp time τ and start t0, the coast speed is
@@ -7,9 +9,13 @@
 //! after t0 + T, ψ = Ψ. `g` rises from 0 to 1 with `G(1) = ∫₀¹ g = 1/2`, so ψ is continuous.
 
 use super::csvtable::read_csv_table;
+use super::ctx::Ctx;
 use super::interp::{clamped_spline_m, cubic_eval, locate, quintic_eval};
-use crate::error::CoreError;
+use crate::error::{fmt_val, CoreError};
+use crate::keys::KeyType::*;
+use crate::keys::{k, DefaultValue, KeyDoc};
 use crate::math::Jet;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Ramp shape `g(u)` on `[0, 1]`.
@@ -509,6 +515,148 @@ impl SplineLaw {
         let total = self.cum[n1];
         let big_t = self.duration_s;
         Jet::new((self.cum[j] + int) / total, v / (total * big_t), dv_ds / (hu * total * big_t * big_t))
+    }
+}
+
+// ---- the scenario side of a programme: `[bodies.law]` ------------------------------------
+
+/// Shape of a body's programme.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LawShape {
+    /// Three-phase law with septic ramps.
+    #[default]
+    Septic,
+    /// Three-phase law with cycloidal ramps.
+    Cycloidal,
+    /// Progress from a CSV table.
+    Table,
+    /// Progress speed as a smooth curve through `knots`.
+    Spline,
+}
+
+/// `[bodies.law]`: the programme, progress p(t) from 0 to 1.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LawSpec {
+    /// Start [s] (table: the time origin of the table's `t_s`).
+    #[serde(default)]
+    pub start_s: f64,
+    /// Duration [s] (septic, cycloidal, spline).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration_s: Option<f64>,
+    /// Ramp time [s] (septic, cycloidal).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ramp_s: Option<f64>,
+    /// Shape.
+    #[serde(default)]
+    pub shape: LawShape,
+    /// CSV file (table).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// Interior relative speeds (spline).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub knots: Option<Vec<f64>>,
+}
+
+/// Closed set of ramp shapes of the `[deployment]` shorthand.
+pub const RAMP_SHAPES: &[&str] = &["septic", "cycloidal"];
+/// Closed set of law shapes of `[[bodies]]`.
+pub const LAW_SHAPES: &[&str] = &["septic", "cycloidal", "table", "spline"];
+
+/// The `[bodies.law]` keys, shared by every kind with a programme.
+pub const KEYS: &[KeyDoc] = &[
+    k("bodies.*.law.start_s", Float, "s", "start time of the programme (default 0)")
+        .ge(0.0)
+        .default(DefaultValue::Float(0.0)),
+    k("bodies.*.law.duration_s", Float, "s", "duration (septic, cycloidal, spline)").gt(0.0),
+    k("bodies.*.law.ramp_s", Float, "s", "ramp time (septic, cycloidal)").gt(0.0).extra("<= duration_s/2"),
+    k("bodies.*.law.shape", Enum, "", "programme shape (default septic)")
+        .choices(LAW_SHAPES)
+        .default(DefaultValue::Str("septic")),
+    k(
+        "bodies.*.law.file",
+        Path,
+        "",
+        "shape = table: CSV t_s,progress[,progress_rate_1_s,progress_accel_1_s2], t_s from start_s",
+    ),
+    k("bodies.*.law.knots", FloatList, "", "shape = spline: n >= 2 interior relative speeds").ge(0.0),
+];
+
+/// Check a `[bodies.law]` (or the `[deployment]` shorthand, through its [`Ctx`]) and build the law.
+/// Every rule of a programme is here; relative CSV paths resolve against `base_dir`.
+pub fn build_law(c: &Ctx, l: &LawSpec, base_dir: Option<&str>) -> Result<Law, CoreError> {
+    c.f("law.start_s", l.start_s)?;
+    let no_effect = |key: &str, why: &str| {
+        c.err(&format!("law.{key}"), "(given)", format!("has no effect with shape = \"{why}\""), "leave it out")
+    };
+    match l.shape {
+        LawShape::Septic | LawShape::Cycloidal => {
+            if l.file.is_some() {
+                return Err(no_effect("file", shape_name(l.shape)));
+            }
+            if l.knots.is_some() {
+                return Err(no_effect("knots", shape_name(l.shape)));
+            }
+            let duration = l
+                .duration_s
+                .ok_or_else(|| c.err("law.duration_s", "(missing)", "is required", c.allowed("law.duration_s")))?;
+            let ramp =
+                l.ramp_s.ok_or_else(|| c.err("law.ramp_s", "(missing)", "is required", c.allowed("law.ramp_s")))?;
+            c.f("law.duration_s", duration)?;
+            c.f("law.ramp_s", ramp)?;
+            if !(ramp <= 0.5 * duration) {
+                return Err(c.err(
+                    "law.ramp_s",
+                    fmt_val(ramp),
+                    format!("exceeds half of {} ({})", c.rel("law.duration_s"), fmt_val(duration)),
+                    format!("0 < ramp_s <= {} s", fmt_val(0.5 * duration)),
+                ));
+            }
+            let shape = if l.shape == LawShape::Septic { RampShape::Septic } else { RampShape::Cycloidal };
+            Ok(Law::Ramp(RampLaw { start_s: l.start_s, duration_s: duration, ramp_s: ramp, shape }))
+        }
+        LawShape::Table => {
+            for (k, given) in
+                [("duration_s", l.duration_s.is_some()), ("ramp_s", l.ramp_s.is_some()), ("knots", l.knots.is_some())]
+            {
+                if given {
+                    return Err(no_effect(k, "table"));
+                }
+            }
+            let file = l.file.as_deref().ok_or_else(|| {
+                c.err("law.file", "(missing)", "is required with shape = \"table\"", c.allowed("law.file"))
+            })?;
+            let path = super::resolve(base_dir, file);
+            Ok(Law::Table(TableLaw::from_csv(&path, &c.shown("law.file"), l.start_s)?))
+        }
+        LawShape::Spline => {
+            for (k, given) in [("ramp_s", l.ramp_s.is_some()), ("file", l.file.is_some())] {
+                if given {
+                    return Err(no_effect(k, "spline"));
+                }
+            }
+            let duration = l
+                .duration_s
+                .ok_or_else(|| c.err("law.duration_s", "(missing)", "is required", c.allowed("law.duration_s")))?;
+            c.f("law.duration_s", duration)?;
+            let knots = l.knots.clone().ok_or_else(|| {
+                c.err("law.knots", "(missing)", "is required with shape = \"spline\"", c.allowed("law.knots"))
+            })?;
+            for (i, k) in knots.iter().enumerate() {
+                c.row("law.knots").map_or(Ok(*k), |r| r.check_f64(&format!("{}[{i}]", c.shown("law.knots")), *k))?;
+            }
+            Ok(Law::Spline(SplineLaw::new(l.start_s, duration, knots, &c.shown("law"))?))
+        }
+    }
+}
+
+fn shape_name(s: LawShape) -> &'static str {
+    match s {
+        LawShape::Septic => "septic",
+        LawShape::Cycloidal => "cycloidal",
+        LawShape::Table => "table",
+        LawShape::Spline => "spline",
     }
 }
 

@@ -7,15 +7,16 @@
 //! them once per evaluation time.
 
 pub mod bodies;
-pub mod boom;
 pub mod csvtable;
-pub mod hinge;
+pub mod ctx;
 mod interp;
+pub mod kinds;
 pub mod law;
-pub mod ring;
-pub mod slide;
-pub mod table;
+pub mod rigid;
+pub mod sketch;
 pub mod tape;
+
+pub use kinds::{boom, hinge, ring, slide, table};
 #[cfg(test)]
 pub(crate) mod testutil;
 
@@ -127,11 +128,16 @@ pub struct DeploymentState {
     pub rk_m: f64,
 }
 
-/// A carried body of the scenario: a [`MassPropsProvider`] that also reports its programme and
-/// its natural coordinate for the output table.
-pub trait CarriedBody: MassPropsProvider {
+/// The name of a carried body's kind. The built-in kinds get theirs from the one list in
+/// [`kinds`] (the `kinds!` macro implements this trait); a custom provider names its own.
+pub trait KindName {
     /// Kind name as in the scenario (`"ring"`, `"boom"`, `"hinge"`, `"slide"`, `"table"`).
     fn kind(&self) -> &'static str;
+}
+
+/// A carried body of the scenario: a [`MassPropsProvider`] that also reports its programme and
+/// its natural coordinate for the output table.
+pub trait CarriedBody: MassPropsProvider + KindName {
     /// Its deployment programme (`None` for a table body, whose motion is its table).
     fn law(&self) -> Option<&law::Law>;
     /// Progress `p(t)` from 0 to 1.
@@ -149,6 +155,10 @@ pub trait CarriedBody: MassPropsProvider {
     }
     /// Values of [`CarriedBody::extra_columns`] at `t_s`, appended to `out`.
     fn extra_values(&self, _t_s: f64, _out: &mut Vec<f64>) {}
+    /// The body's drawing at `t_s`: its parts in B about C1 ([`sketch::Primitive`]).
+    fn sketch(&self, _t_s: f64) -> Vec<sketch::Primitive> {
+        vec![]
+    }
     /// Time the body's motion starts and ends [s].
     fn motion_span_s(&self) -> (f64, f64) {
         match self.law() {
@@ -284,6 +294,15 @@ pub fn spd_inverse(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
     }
     let k = 1.0 / det;
     Some(Matrix3::new(c00 * k, c01 * k, c02 * k, c01 * k, c11 * k, c12 * k, c02 * k, c12 * k, c22 * k))
+}
+
+/// A relative path against the scenario's directory.
+pub fn resolve(base_dir: Option<&str>, file: &str) -> std::path::PathBuf {
+    let p = std::path::Path::new(file);
+    match base_dir {
+        Some(d) if p.is_relative() => std::path::Path::new(d).join(p),
+        _ => p.to_path_buf(),
+    }
 }
 
 #[cfg(test)]

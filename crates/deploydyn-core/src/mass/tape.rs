@@ -9,7 +9,10 @@
 //! angle ψ maps to `φ_e` (the ring starts with one turn out, `φ_e = φ_A − 2π − ψ`; the boom with
 //! none, `φ_e = φ_A − ψ`); with `dφ_e/dψ = −1` in both, [`paid_out`] gives the exact jets.
 
-use crate::error::CoreError;
+use super::ctx::Ctx;
+use crate::error::{fmt_val, CoreError};
+use crate::keys::KeyType::*;
+use crate::keys::{k, KeyDoc, MAX_LENGTH_M};
 use crate::math::{Jet, Jet1};
 use std::f64::consts::TAU;
 
@@ -105,3 +108,55 @@ pub fn hollow_cylinder_moments(rl: Jet1, r0: f64, b: f64) -> (Jet1, Jet1) {
     let axial = (rl.sq() + r0 * r0) * 0.5;
     (transverse, axial)
 }
+
+// ---- the scenario side: the tape-drum keys and rules of the ring and the boom -------------
+
+/// The tape-drum keys shared by the ring and the boom.
+pub const KEYS: &[KeyDoc] = &[
+    k("bodies.*.tape_linear_density_kg_m", Float, "kg/m", "tape mass per length").gt(0.0).le(1e3).req(),
+    k("bodies.*.tape_thickness_m", Float, "m", "tape thickness").gt(0.0).extra("< drum_core_radius_m").req(),
+    k("bodies.*.tape_width_m", Float, "m", "tape width (drum length)").gt(0.0).le(MAX_LENGTH_M).req(),
+    k("bodies.*.drum_core_radius_m", Float, "m", "radius of the empty drum core").gt(0.0).le(MAX_LENGTH_M).req(),
+    k("bodies.*.drum_inertia_kgm2", Float, "kg m^2", "drum's own moment about its axis (spin momentum only)")
+        .ge(0.0)
+        .le(1e12)
+        .req(),
+    k("bodies.*.drum_center_m", Vec3, "m", "drum centre D in B axes").req(),
+];
+
+/// Validate the tape-drum keys shared by ring and boom; returns nothing, errors name the key.
+#[allow(clippy::too_many_arguments)]
+pub fn check_tape(c: &Ctx, mu: f64, th: f64, width: f64, r0: f64, jd: f64, d: &[f64; 3]) -> Result<(), CoreError> {
+    c.f("tape_linear_density_kg_m", mu)?;
+    c.f("tape_thickness_m", th)?;
+    c.f("tape_width_m", width)?;
+    c.f("drum_core_radius_m", r0)?;
+    c.f("drum_inertia_kgm2", jd)?;
+    c.vec("drum_center_m", d)?;
+    check_thickness(&c.shown("tape_thickness_m"), &c.shown("drum_core_radius_m"), th, r0)
+}
+
+/// Thickness against the drum core: thinner than the core, and not so thin that the spiral
+/// cannot be resolved in double precision.
+pub fn check_thickness(th_key: &str, r0_key: &str, th: f64, r0: f64) -> Result<(), CoreError> {
+    if !(th < r0) {
+        return Err(CoreError::config(
+            th_key,
+            fmt_val(th),
+            format!("is not thinner than {r0_key} ({})", fmt_val(r0)),
+            format!("0 < tape_thickness_m < drum_core_radius_m = {} m", fmt_val(r0)),
+        ));
+    }
+    if !(th >= MIN_THICKNESS_RATIO * r0) {
+        return Err(CoreError::config(
+            th_key,
+            fmt_val(th),
+            format!("is too thin against {r0_key} ({}) to be resolved in double precision", fmt_val(r0)),
+            format!("{} x drum_core_radius_m <= tape_thickness_m < drum_core_radius_m", fmt_val(MIN_THICKNESS_RATIO)),
+        ));
+    }
+    Ok(())
+}
+
+/// Thinnest tape, relative to the drum core radius, whose spiral is resolved in double precision.
+pub const MIN_THICKNESS_RATIO: f64 = 1e-9;

@@ -19,12 +19,17 @@
 //! spiral carries that momentum because its outer end stays at A while it turns, and we add its
 //! moment about C1, `μṡ r_L (0, −a_z, a_y)`, to `K_r^{C1}` (eq. 23 omits it; docs/model.md).
 
-use super::law::{DrumLaw, Law, RampLaw, RampShape};
-use super::tape::{hollow_cylinder_moments, paid_out, TapeSpiral};
-use super::{CarriedBody, DeploymentState, MassProps, MassPropsProvider};
-use crate::error::CoreError;
+use super::BuildCtx;
+use crate::error::{fmt_val, CoreError};
+use crate::keys::KeyType::*;
+use crate::keys::{k, KeyDoc, MAX_LENGTH_M};
+use crate::mass::law::{self, DrumLaw, Law, LawShape, LawSpec, RampLaw, RampShape, RAMP_SHAPES};
+use crate::mass::sketch::{self, Primitive, Role};
+use crate::mass::tape::{self, hollow_cylinder_moments, paid_out, TapeSpiral};
+use crate::mass::{CarriedBody, DeploymentState, MassProps, MassPropsProvider};
 use crate::math::{Jet, Jet1};
 use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
 use std::f64::consts::{PI, TAU};
 
 /// Physical parameters of the tape, ring and drum: also the `[antenna]` table of a scenario
@@ -61,8 +66,8 @@ pub struct DeploymentTiming {
     pub shape: RampShape,
 }
 
-/// The spiral functions moved to [`super::tape`]; re-exported here for existing callers.
-pub use super::tape::{solve_phi_a, spiral_arc_length, spiral_arc_length_sq};
+/// The spiral functions moved to [`crate::mass::tape`]; re-exported here for existing callers.
+pub use crate::mass::tape::{solve_phi_a, spiral_arc_length, spiral_arc_length_sq};
 
 /// The ring-antenna deployer: a [`MassPropsProvider`] for the tape (drum part plus ring part).
 #[derive(Debug, Clone, PartialEq)]
@@ -260,9 +265,6 @@ impl MassPropsProvider for RingAntenna {
 }
 
 impl CarriedBody for RingAntenna {
-    fn kind(&self) -> &'static str {
-        "ring"
-    }
     fn law(&self) -> Option<&Law> {
         Some(&self.law)
     }
@@ -283,6 +285,194 @@ impl CarriedBody for RingAntenna {
         out.push(st.rk.v);
         out.push(st.rl.v);
     }
+    /// The drum (axis y, radius the current outer winding r_L) and the ring (radius r_k in the
+    /// x–z plane at the drum's y, tangent inside to the outer winding at A = D − r_L x̂).
+    fn sketch(&self, t_s: f64) -> Vec<Primitive> {
+        let st = self.state(t_s);
+        let d = self.params.drum_center_m;
+        let (rl, rk) = (st.rl.v, st.rk.v);
+        let centre = Vector3::new(d.x - rl + rk, d.y, d.z);
+        vec![
+            Primitive::mesh(
+                "drum (tape still wound)",
+                Role::Drum,
+                true,
+                sketch::drum(&d, &Vector3::y(), rl, self.params.tape_width_m),
+            ),
+            Primitive::new(
+                "ring (deployed tape)",
+                Role::Line,
+                5.0,
+                false,
+                sketch::circle(&centre, &Vector3::x(), &Vector3::z(), rk),
+            ),
+        ]
+    }
+}
+
+// ---- the scenario side: `kind = "ring"` and the `[antenna]` + `[deployment]` shorthand -----
+
+/// `kind = "ring"`: the paper's ring antenna, its drum axis along B's y axis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RingSpec {
+    /// Unique body name.
+    pub name: String,
+    /// Tape mass per length μ [kg/m].
+    pub tape_linear_density_kg_m: f64,
+    /// Tape thickness δ [m].
+    pub tape_thickness_m: f64,
+    /// Tape width b (drum length along y) [m].
+    pub tape_width_m: f64,
+    /// Deployed ring radius R_k [m].
+    pub ring_radius_m: f64,
+    /// Empty drum core radius r0 [m].
+    pub drum_core_radius_m: f64,
+    /// Drum's own moment about its axis J_d [kg m²].
+    pub drum_inertia_kgm2: f64,
+    /// Drum centre D in B about C1 [m].
+    pub drum_center_m: [f64; 3],
+    /// Programme of the drum angle.
+    pub law: LawSpec,
+}
+
+/// `[deployment]`: timing of the drum-angle programme of the `[antenna]` shorthand.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DeploymentSpec {
+    /// t0 [s].
+    pub start_s: f64,
+    /// T [s].
+    pub duration_s: f64,
+    /// τ [s].
+    pub ramp_s: f64,
+    /// Ramp shape (`"septic"` | `"cycloidal"`).
+    #[serde(default)]
+    pub ramp_shape: RampShape,
+}
+
+/// The ring's own key.
+const OWN_KEYS: &[KeyDoc] = &[k("bodies.*.ring_radius_m", Float, "m", "radius of the deployed ring")
+    .gt(0.0)
+    .le(MAX_LENGTH_M)
+    .extra("> the drum's outer winding radius at start")
+    .req()];
+
+/// The ring's schema rows.
+pub const KEYS: &[&[KeyDoc]] = &[tape::KEYS, OWN_KEYS, law::KEYS];
+
+/// The rows of the `[antenna]` + `[deployment]` shorthand (top-level keys of the table).
+pub const SHORTHAND_KEYS: &[KeyDoc] = &[
+    k("antenna.tape_linear_density_kg_m", Float, "kg/m", "tape mass per length").gt(0.0).le(1e3),
+    k("antenna.tape_thickness_m", Float, "m", "tape thickness").gt(0.0).extra("< antenna.drum_core_radius_m"),
+    k("antenna.tape_width_m", Float, "m", "tape width (drum length)").gt(0.0).le(MAX_LENGTH_M),
+    k("antenna.ring_radius_m", Float, "m", "radius of the deployed ring")
+        .gt(0.0)
+        .le(MAX_LENGTH_M)
+        .extra("> the drum's outer winding radius at start"),
+    k("antenna.drum_core_radius_m", Float, "m", "radius of the empty drum core").gt(0.0).le(MAX_LENGTH_M),
+    k("antenna.drum_inertia_kgm2", Float, "kg m^2", "drum's own moment about its axis (feeds its spin momentum only)")
+        .ge(0.0)
+        .le(1e12),
+    k("antenna.drum_center_m", Vec3, "m", "drum centre D in B axes (drum axis along y)"),
+    k("deployment.start_s", Float, "s", "start time of the unwinding").ge(0.0),
+    k("deployment.duration_s", Float, "s", "duration of the unwinding").gt(0.0),
+    k("deployment.ramp_s", Float, "s", "opening and closing ramp time").gt(0.0).extra("<= deployment.duration_s/2"),
+    k("deployment.ramp_shape", Enum, "", "ramp law of the drum speed").choices(RAMP_SHAPES),
+];
+
+/// The groups the shorthand's checks look their rows up in.
+pub const SHORTHAND_GROUPS: &[&[KeyDoc]] = &[SHORTHAND_KEYS];
+
+/// The shorthand as the ring body it stands for: `bodies[0] = ring "antenna"`.
+pub fn desugar(a: &RingAntennaParams, d: &DeploymentSpec) -> RingSpec {
+    RingSpec {
+        name: "antenna".into(),
+        tape_linear_density_kg_m: a.tape_linear_density_kg_m,
+        tape_thickness_m: a.tape_thickness_m,
+        tape_width_m: a.tape_width_m,
+        ring_radius_m: a.ring_radius_m,
+        drum_core_radius_m: a.drum_core_radius_m,
+        drum_inertia_kgm2: a.drum_inertia_kgm2,
+        drum_center_m: [a.drum_center_m.x, a.drum_center_m.y, a.drum_center_m.z],
+        law: LawSpec {
+            start_s: d.start_s,
+            duration_s: Some(d.duration_s),
+            ramp_s: Some(d.ramp_s),
+            shape: match d.ramp_shape {
+                RampShape::Septic => LawShape::Septic,
+                RampShape::Cycloidal => LawShape::Cycloidal,
+            },
+            file: None,
+            knots: None,
+        },
+    }
+}
+
+/// Check every rule of a ring and build it.
+pub fn build(s: &RingSpec, b: &BuildCtx) -> Result<RingAntenna, CoreError> {
+    let c = &b.ctx;
+    tape::check_tape(
+        c,
+        s.tape_linear_density_kg_m,
+        s.tape_thickness_m,
+        s.tape_width_m,
+        s.drum_core_radius_m,
+        s.drum_inertia_kgm2,
+        &s.drum_center_m,
+    )?;
+    c.f("ring_radius_m", s.ring_radius_m)?;
+    let law = law::build_law(c, &s.law, b.base_dir)?;
+    let params = RingAntennaParams {
+        tape_linear_density_kg_m: s.tape_linear_density_kg_m,
+        tape_thickness_m: s.tape_thickness_m,
+        tape_width_m: s.tape_width_m,
+        ring_radius_m: s.ring_radius_m,
+        drum_core_radius_m: s.drum_core_radius_m,
+        drum_inertia_kgm2: s.drum_inertia_kgm2,
+        drum_center_m: Vector3::from(s.drum_center_m),
+    };
+    build_ring(params, law, &c.shown("ring_radius_m"))
+}
+
+/// Build a ring with the spiral solvability checks; `rk_key` names the radius in messages.
+pub fn build_ring(params: RingAntennaParams, law: Law, rk_key: &str) -> Result<RingAntenna, CoreError> {
+    let rk = params.ring_radius_m;
+    let bad = |problem: String, allowed: String| CoreError::config(rk_key, fmt_val(rk), problem, allowed);
+    // The outer winding radius first: it is the binding condition for small rings.
+    if let Ok(sp) = TapeSpiral::new(params.tape_thickness_m, params.drum_core_radius_m, std::f64::consts::TAU * rk) {
+        let r_out = sp.kappa_m * sp.phi_a_rad;
+        if r_out.is_finite() && !(rk > r_out) {
+            return Err(bad(
+                format!(
+                    "is not larger than the drum's outer winding radius at start ({r_out:.6} m for {:.6} m of tape)",
+                    std::f64::consts::TAU * rk
+                ),
+                format!("ring_radius_m > {r_out:.6} m"),
+            ));
+        }
+    }
+    let ring = RingAntenna::with_law(params, law).map_err(|e| match e {
+        CoreError::Config { problem, allowed, .. } => bad(problem, allowed),
+        other => other,
+    })?;
+    let r_out = ring.kappa_m * ring.phi_a_rad;
+    if !r_out.is_finite() {
+        return Err(bad(
+            "puts the stowed tape beyond double precision".into(),
+            "a ring and a drum of physical size".into(),
+        ));
+    }
+    if !(rk > r_out) {
+        return Err(bad(
+            format!(
+                "is not larger than the drum's outer winding radius at start ({r_out:.6} m for {:.6} m of tape)",
+                ring.tape_length_m
+            ),
+            format!("ring_radius_m > {r_out:.6} m"),
+        ));
+    }
+    Ok(ring)
 }
 
 #[cfg(test)]

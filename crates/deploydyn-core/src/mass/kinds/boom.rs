@@ -2,7 +2,7 @@
 //! MODEL-NOTES "Carried bodies", **boom**).
 //!
 //! The drum (centre D, unit axis a) carries the tape wound as the ring's Archimedean spiral
-//! ([`super::tape`]) in the plane ⊥ a through D and turns by ψ about +a. The boom leaves the outer
+//! ([`crate::mass::tape`]) in the plane ⊥ a through D and turns by ψ about +a. The boom leaves the outer
 //! winding tangentially along the unit direction d ⊥ a at `A = D + r_L n`, `n = d × a` (so
 //! `(n, d, a)` is right-handed and `a × n = d`: a point of the outer winding at A moves at
 //! `ψ̇ r_L d`). Unlike the ring, the stowed boom has zero length: `φ_e = φ_A − ψ`, total turn
@@ -29,12 +29,17 @@
 //! closed forms (the material velocity jumps at A from `ψ̇ r_L d` to `w`, so `Σ m r × a` would not
 //! give them). `Ṡ = M_b w + μṡ r_L n` is the boom's momentum plus the spiral's steady momentum.
 
-use super::law::Law;
-use super::tape::{hollow_cylinder_moments, paid_out, TapeSpiral};
-use super::{CarriedBody, MassProps, MassPropsProvider};
+use super::BuildCtx;
 use crate::error::CoreError;
+use crate::keys::KeyType::*;
+use crate::keys::{k, DefaultValue, KeyDoc, MAX_LENGTH_M, MAX_MASS_KG};
+use crate::mass::law::{self, Law, LawSpec};
+use crate::mass::sketch::{self, Primitive, Role};
+use crate::mass::tape::{self, hollow_cylinder_moments, paid_out, TapeSpiral};
+use crate::mass::{CarriedBody, MassProps, MassPropsProvider};
 use crate::math::{Jet, Jet1};
 use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
 
 /// Physical parameters of the tape, drum and boom.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -366,9 +371,6 @@ impl MassPropsProvider for TapeBoom {
 }
 
 impl CarriedBody for TapeBoom {
-    fn kind(&self) -> &'static str {
-        "boom"
-    }
     fn law(&self) -> Option<&Law> {
         Some(&self.law)
     }
@@ -382,6 +384,119 @@ impl CarriedBody for TapeBoom {
     fn coordinate(&self, t_s: f64) -> Jet {
         self.state(t_s).s
     }
+    /// The drum (radius the current outer winding r_L, at least 1 mm), the boom from its root
+    /// A = D + r_L n to the tip, and the tip mass when there is one.
+    fn sketch(&self, t_s: f64) -> Vec<Primitive> {
+        let g = self.geometry(t_s);
+        let p = &self.params;
+        let drum = sketch::drum(&p.drum_center_m, &self.frame.a, g.winding_radius_m.max(1e-3), p.tape_width_m);
+        let mut v = vec![
+            Primitive::mesh("drum", Role::Drum, true, drum),
+            Primitive::new("(boom)", Role::Line, 7.0, false, vec![g.root_m, g.tip_m]),
+        ];
+        if p.tip_mass_kg > 0.0 {
+            v.push(Primitive::new("tip mass", Role::Point, 7.0, false, vec![g.tip_m]));
+        }
+        v
+    }
+}
+
+// ---- the scenario side: `kind = "boom"` ---------------------------------------------------
+
+/// `kind = "boom"`: a tape drum feeding a straight boom.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoomSpec {
+    /// Unique body name.
+    pub name: String,
+    /// Tape mass per length μ [kg/m].
+    pub tape_linear_density_kg_m: f64,
+    /// Tape thickness δ [m].
+    pub tape_thickness_m: f64,
+    /// Tape width b (wound pack along the drum axis) [m].
+    pub tape_width_m: f64,
+    /// Empty drum core radius r0 [m].
+    pub drum_core_radius_m: f64,
+    /// Drum's own moment about its axis J_d [kg m²].
+    pub drum_inertia_kgm2: f64,
+    /// Drum centre D in B about C1 [m].
+    pub drum_center_m: [f64; 3],
+    /// Drum axis a in B (normalised on input; default +y) [-].
+    #[serde(default = "default_drum_axis")]
+    pub drum_axis: [f64; 3],
+    /// Boom direction d in B, ⊥ drum_axis (normalised on input) [-].
+    pub boom_direction: [f64; 3],
+    /// Deployed boom length L (the whole tape) [m].
+    pub length_m: f64,
+    /// Mass at the boom tip [kg].
+    #[serde(default)]
+    pub tip_mass_kg: f64,
+    /// Programme of the drum angle.
+    pub law: LawSpec,
+}
+
+fn default_drum_axis() -> [f64; 3] {
+    [0.0, 1.0, 0.0]
+}
+
+/// The boom's own keys.
+const OWN_KEYS: &[KeyDoc] = &[
+    k("bodies.*.drum_axis", Vec3, "", "drum axis a, unit vector in B (normalised on input; default [0, 1, 0])")
+        .default(DefaultValue::Vec3([0.0, 1.0, 0.0])),
+    k("bodies.*.boom_direction", Vec3, "", "boom direction d, unit vector in B, perpendicular to drum_axis").req(),
+    k("bodies.*.length_m", Float, "m", "deployed boom length").gt(0.0).le(MAX_LENGTH_M).req(),
+    k("bodies.*.tip_mass_kg", Float, "kg", "mass at the boom tip (default 0)")
+        .ge(0.0)
+        .le(MAX_MASS_KG)
+        .default(DefaultValue::Float(0.0)),
+];
+
+/// The boom's schema rows.
+pub const KEYS: &[&[KeyDoc]] = &[tape::KEYS, OWN_KEYS, law::KEYS];
+
+/// Check every rule of a boom and build it.
+pub fn build(s: &BoomSpec, b: &BuildCtx) -> Result<TapeBoom, CoreError> {
+    let c = &b.ctx;
+    tape::check_tape(
+        c,
+        s.tape_linear_density_kg_m,
+        s.tape_thickness_m,
+        s.tape_width_m,
+        s.drum_core_radius_m,
+        s.drum_inertia_kgm2,
+        &s.drum_center_m,
+    )?;
+    c.f("length_m", s.length_m)?;
+    c.f("tip_mass_kg", s.tip_mass_kg)?;
+    let a = c.unit("drum_axis", &s.drum_axis)?;
+    let d = c.unit("boom_direction", &s.boom_direction)?;
+    if a.dot(&d).abs() > 1e-9 {
+        return Err(c.err(
+            "boom_direction",
+            format!("{:?}", s.boom_direction),
+            format!("is not perpendicular to drum_axis (cosine {:.3e} after normalising)", a.dot(&d)),
+            "a unit vector perpendicular to drum_axis (|cos| <= 1e-9)",
+        ));
+    }
+    let law = law::build_law(c, &s.law, b.base_dir)?;
+    let params = TapeBoomParams {
+        tape_linear_density_kg_m: s.tape_linear_density_kg_m,
+        tape_thickness_m: s.tape_thickness_m,
+        tape_width_m: s.tape_width_m,
+        drum_core_radius_m: s.drum_core_radius_m,
+        drum_inertia_kgm2: s.drum_inertia_kgm2,
+        drum_center_m: Vector3::from(s.drum_center_m),
+        drum_axis: a,
+        boom_direction: d,
+        length_m: s.length_m,
+        tip_mass_kg: s.tip_mass_kg,
+    };
+    // Every key is checked above; what the constructor can still refuse is the spiral of this
+    // tape length (its root not bracketed, no drum turn): reported at `length_m`.
+    TapeBoom::new(params, law).map_err(|e| match e {
+        CoreError::Config { value, problem, allowed, .. } => c.err("length_m", value, problem, allowed),
+        other => other,
+    })
 }
 
 #[cfg(test)]
@@ -861,7 +976,7 @@ mod tests {
     #[test]
     fn carried_body_interface() {
         let b = skewed();
-        assert_eq!(b.kind(), "boom");
+        assert_eq!(crate::mass::KindName::kind(&b), "boom");
         assert_eq!(b.coordinate_name(), Some("length_m"));
         assert_eq!(b.law(), Some(&b.law));
         assert_eq!(b.motion_span_s(), (10.0, 130.0));

@@ -4,12 +4,17 @@
 //! does not turn, so its own inertia I is constant: `S = m c`, `Θ = I + m(|c|²E − ccᵀ)`,
 //! `Θ̇ = m(2c·ċ E − ċcᵀ − cċᵀ)`, `K_r = m c × ċ = m q̇ c0 × d`, `K̇_r = m c × c̈ = m q̈ c0 × d`.
 
-use super::hinge::{rigid_body_props, RigidBody};
-use super::law::Law;
-use super::{CarriedBody, MassProps, MassPropsProvider};
+use super::BuildCtx;
 use crate::error::CoreError;
+use crate::keys::KeyType::*;
+use crate::keys::{k, KeyDoc, MAX_LENGTH_M};
+use crate::mass::law::{self, Law, LawSpec};
+use crate::mass::rigid::{self, rigid_body_props, InertiaSpec, RigidBody};
+use crate::mass::sketch::{self, Primitive, Role};
+use crate::mass::{CarriedBody, MassProps, MassPropsProvider};
 use crate::math::Jet;
 use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
 
 /// A rigid body translated by `law.coordinate(t, distance_m)` along a unit direction.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,37 +27,15 @@ pub struct Slide {
     pub distance_m: f64,
     /// Programme of the travel.
     pub law: Law,
+    /// Box size for drawing (along the direction, across it) [m].
+    pub size_m: Option<[f64; 2]>,
 }
 
 impl Slide {
-    /// Build a slide: `body` (stowed), direction (any non-zero vector, normalised here), total
-    /// distance [m], law. Errors name keys under `key`.
-    pub fn new(
-        body: RigidBody,
-        direction: Vector3<f64>,
-        distance_m: f64,
-        law: Law,
-        key: &str,
-    ) -> Result<Self, CoreError> {
-        body.validate(key)?;
-        let n = direction.norm();
-        if !(n.is_finite() && n > 1e-12) {
-            return Err(CoreError::config(
-                format!("{key}.direction"),
-                format!("{:?}", direction.as_slice()),
-                "is not a usable direction",
-                "a finite non-zero vector",
-            ));
-        }
-        if !distance_m.is_finite() {
-            return Err(CoreError::config(
-                format!("{key}.distance_m"),
-                distance_m,
-                "is not finite",
-                "a finite distance [m]",
-            ));
-        }
-        Ok(Slide { body, direction: direction / n, distance_m, law })
+    /// A slide: `body` (stowed), direction (any non-zero finite vector, normalised here), total
+    /// distance [m], law. The scenario's rules are checked by [`build`].
+    pub fn new(body: RigidBody, direction: Vector3<f64>, distance_m: f64, law: Law) -> Self {
+        Slide { body, direction: direction / direction.norm(), distance_m, law, size_m: None }
     }
 
     /// Travel jet `(q [m], q̇ [m/s], q̈ [m/s²])` at `t_s`.
@@ -91,9 +74,6 @@ impl MassPropsProvider for Slide {
 }
 
 impl CarriedBody for Slide {
-    fn kind(&self) -> &'static str {
-        "slide"
-    }
     fn law(&self) -> Option<&Law> {
         Some(&self.law)
     }
@@ -107,6 +87,65 @@ impl CarriedBody for Slide {
     fn coordinate(&self, t_s: f64) -> Jet {
         self.travel(t_s)
     }
+    /// A box (`size_m[0]` along the direction, `size_m[1]` across it both ways) centred on the
+    /// moved centre of mass; without `size_m`, the centre of mass.
+    fn sketch(&self, t_s: f64) -> Vec<Primitive> {
+        let e = self.direction;
+        let c = self.body.cm_m + self.travel(t_s).v * e;
+        match self.size_m {
+            Some([w, h]) => {
+                let p = sketch::perpendicular(&e);
+                let frame = [e, p, e.cross(&p)];
+                vec![Primitive::mesh("(slide)", Role::Solid, true, sketch::cuboid(&c, &frame, [w, h, h]))]
+            }
+            None => vec![Primitive::new("(slide, centre of mass)", Role::Point, 8.0, true, vec![c])],
+        }
+    }
+}
+
+// ---- the scenario side: `kind = "slide"` --------------------------------------------------
+
+/// `kind = "slide"`: a rigid body translated along a line.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SlideSpec {
+    /// Unique body name.
+    pub name: String,
+    /// Mass [kg].
+    pub mass_kg: f64,
+    /// Inertia about the body's own centre of mass, B axes [kg m²].
+    pub inertia_kgm2: InertiaSpec,
+    /// Centre of mass in B about C1, stowed pose [m].
+    pub cm_m: [f64; 3],
+    /// Direction of travel in B (normalised on input) [-].
+    pub direction: [f64; 3],
+    /// Total travel along `direction` [m].
+    pub distance_m: f64,
+    /// Box size for drawing [m].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size_m: Option<[f64; 2]>,
+    /// Programme of the travel.
+    pub law: LawSpec,
+}
+
+/// The slide's own keys.
+const OWN_KEYS: &[KeyDoc] = &[
+    k("bodies.*.direction", Vec3, "", "slide direction, unit vector in B (normalised on input)").req(),
+    k("bodies.*.distance_m", Float, "m", "total travel along direction").ge(-MAX_LENGTH_M).le(MAX_LENGTH_M).req(),
+];
+
+/// The slide's schema rows.
+pub const KEYS: &[&[KeyDoc]] = &[rigid::MASS_KEYS, rigid::RIGID_KEYS, OWN_KEYS, rigid::SIZE_KEYS, law::KEYS];
+
+/// Check every rule of a slide and build it.
+pub fn build(s: &SlideSpec, b: &BuildCtx) -> Result<Slide, CoreError> {
+    let c = &b.ctx;
+    let rb = rigid::rigid(c, s.mass_kg, &s.inertia_kgm2, &s.cm_m)?;
+    let d = c.unit("direction", &s.direction)?;
+    c.f("distance_m", s.distance_m)?;
+    rigid::check_size(c, &s.size_m)?;
+    let law = law::build_law(c, &s.law, b.base_dir)?;
+    Ok(Slide { size_m: s.size_m, ..Slide::new(rb, d, s.distance_m, law) })
 }
 
 #[cfg(test)]
@@ -119,14 +158,8 @@ mod tests {
         let pts = cloud();
         let (m, c0, i0) = cloud_props(&pts);
         let law = Law::Spline(SplineLaw::new(1.0, 40.0, vec![0.5, 1.0, 1.0, 0.3], "law").unwrap());
-        let s = Slide::new(
-            RigidBody { mass_kg: m, inertia_kgm2: i0, cm_m: c0 },
-            Vector3::new(0.2, -0.5, 1.0),
-            1.7,
-            law,
-            "s",
-        )
-        .unwrap();
+        let s =
+            Slide::new(RigidBody { mass_kg: m, inertia_kgm2: i0, cm_m: c0 }, Vector3::new(0.2, -0.5, 1.0), 1.7, law);
         (s, pts)
     }
 
@@ -179,7 +212,7 @@ mod tests {
         }
         println!("slide vs point cloud rel (S,S',S'',Θ,Θ',K,K') {}", fmt_e(&worst));
         assert!(worst.iter().all(|&x| x < 1e-12), "{worst:?}");
-        assert_eq!(s.kind(), "slide");
+        assert_eq!(crate::mass::KindName::kind(&s), "slide");
         assert_eq!(s.coordinate_name(), Some("distance_m"));
         assert!((s.coordinate(50.0).v - 1.7).abs() < 1e-15 && s.coordinate(0.0).v == 0.0);
         assert_eq!(s.static_after_s(), 41.0);

@@ -11,89 +11,17 @@
 //! * `K_r = Σ m_i r_i × v_i` with `r_i = c + ρ_i`, `v_i = ċ + ω × ρ_i`, `ω = θ̇ e`, `Σ m_i ρ_i = 0`:
 //!   `K_r = m c × ċ + I ω`; `K̇_r = m c × c̈ + İ ω + I ω̇` (`ċ × ċ = 0`), `ω̇ = θ̈ e`.
 
-use super::law::Law;
-use super::{CarriedBody, MassProps, MassPropsProvider};
+use super::BuildCtx;
 use crate::error::CoreError;
+use crate::keys::KeyType::*;
+use crate::keys::{k, KeyDoc};
+use crate::mass::law::{self, Law, LawSpec};
+use crate::mass::rigid::{self, rigid_body_props, InertiaSpec, RigidBody};
+use crate::mass::sketch::{self, Primitive, Role};
+use crate::mass::{CarriedBody, MassProps, MassPropsProvider};
 use crate::math::Jet;
 use nalgebra::{Matrix3, Vector3};
-
-/// Mass properties of a rigid body of its own: mass, centre of mass and inertia about it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RigidBody {
-    /// Mass [kg] (> 0).
-    pub mass_kg: f64,
-    /// Inertia tensor about the body's own centre of mass, B axes, stowed pose [kg m²]
-    /// (symmetric; off-diagonals are tensor entries −Σ m x y).
-    pub inertia_kgm2: Matrix3<f64>,
-    /// Centre of mass in B relative to C1, stowed pose [m].
-    pub cm_m: Vector3<f64>,
-}
-
-impl RigidBody {
-    /// Check mass > 0, finite entries, a symmetric inertia (relative 1e-9) with non-negative
-    /// eigenvalues (within 1e-12 of its scale). `key` prefixes the keys in errors.
-    pub fn validate(&self, key: &str) -> Result<(), CoreError> {
-        if !(self.mass_kg.is_finite() && self.mass_kg > 0.0) {
-            return Err(CoreError::config(format!("{key}.mass_kg"), self.mass_kg, "is not a positive mass", "> 0 kg"));
-        }
-        if !self.cm_m.iter().all(|x| x.is_finite()) {
-            return Err(CoreError::config(
-                format!("{key}.cm_m"),
-                format!("{:?}", self.cm_m.as_slice()),
-                "is not finite",
-                "finite [m]",
-            ));
-        }
-        let i = &self.inertia_kgm2;
-        let scale = i.abs().max();
-        if !i.iter().all(|x| x.is_finite()) || (i - i.transpose()).abs().max() > 1e-9 * scale {
-            return Err(CoreError::config(
-                format!("{key}.inertia_kgm2"),
-                format!("{:?}", i.as_slice()),
-                "is not a finite symmetric tensor",
-                "a symmetric 3×3 tensor [kg m²]",
-            ));
-        }
-        let ev = i.symmetric_eigenvalues();
-        if ev.min() < -1e-12 * scale {
-            return Err(CoreError::config(
-                format!("{key}.inertia_kgm2"),
-                format!("{:?}", i.as_slice()),
-                "has a negative principal moment",
-                "a positive semi-definite inertia tensor",
-            ));
-        }
-        Ok(())
-    }
-}
-
-/// Mass properties about C1 of a rigid body with centre of mass `c` (jets per component) [m],
-/// own inertia `i` [kg m²] with derivative `i_dot` [kg m²/s], angular velocity relative to B
-/// `w` [rad/s] and its derivative `w_dot` [rad/s²]:
-/// `S = m c`, `Θ = I + m(|c|²E − ccᵀ)`, `K_r = I ω + m c × ċ` and their exact derivatives.
-#[allow(clippy::too_many_arguments)]
-pub fn rigid_body_props(
-    m: f64,
-    c: Vector3<f64>,
-    c_dot: Vector3<f64>,
-    c_ddot: Vector3<f64>,
-    i: Matrix3<f64>,
-    i_dot: Matrix3<f64>,
-    w: Vector3<f64>,
-    w_dot: Vector3<f64>,
-) -> MassProps {
-    let e = Matrix3::identity();
-    MassProps {
-        mass_kg: m,
-        first_moment_kgm: m * c,
-        first_moment_dot_kgm_s: m * c_dot,
-        first_moment_ddot_kgm_s2: m * c_ddot,
-        inertia_kgm2: i + m * (c.dot(&c) * e - c * c.transpose()),
-        inertia_dot_kgm2_s: i_dot + m * (2.0 * c.dot(&c_dot) * e - c_dot * c.transpose() - c * c_dot.transpose()),
-        h_rel_kgm2_s: i * w + m * c.cross(&c_dot),
-        h_rel_dot_kgm2_s2: i_dot * w + i * w_dot + m * c.cross(&c_ddot),
-    }
-}
+use serde::{Deserialize, Serialize};
 
 /// A rigid body turned about a hinge line by the angle `law.coordinate(t, angle_rad)`.
 #[derive(Debug, Clone, PartialEq)]
@@ -108,46 +36,15 @@ pub struct Hinge {
     pub angle_rad: f64,
     /// Programme of the angle.
     pub law: Law,
+    /// Panel size for drawing (along the axis, along the perpendicular to the centre of mass) [m].
+    pub size_m: Option<[f64; 2]>,
 }
 
 impl Hinge {
-    /// Build a hinge: `body` (stowed), hinge point [m], axis (any non-zero vector, normalised
-    /// here), total angle [rad], law. Errors name keys under `key` (for example `bodies[0]`).
-    pub fn new(
-        body: RigidBody,
-        hinge_point_m: Vector3<f64>,
-        axis: Vector3<f64>,
-        angle_rad: f64,
-        law: Law,
-        key: &str,
-    ) -> Result<Self, CoreError> {
-        body.validate(key)?;
-        if !hinge_point_m.iter().all(|x| x.is_finite()) {
-            return Err(CoreError::config(
-                format!("{key}.hinge_point_m"),
-                format!("{:?}", hinge_point_m.as_slice()),
-                "is not finite",
-                "finite [m]",
-            ));
-        }
-        let n = axis.norm();
-        if !(n.is_finite() && n > 1e-12) {
-            return Err(CoreError::config(
-                format!("{key}.axis"),
-                format!("{:?}", axis.as_slice()),
-                "is not a usable direction",
-                "a finite non-zero vector",
-            ));
-        }
-        if !angle_rad.is_finite() {
-            return Err(CoreError::config(
-                format!("{key}.angle_deg"),
-                angle_rad.to_degrees(),
-                "is not finite",
-                "a finite angle",
-            ));
-        }
-        Ok(Hinge { body, hinge_point_m, axis: axis / n, angle_rad, law })
+    /// A hinge: `body` (stowed), hinge point [m], axis (any non-zero finite vector, normalised
+    /// here), total angle [rad], law. The scenario's rules are checked by [`build`].
+    pub fn new(body: RigidBody, hinge_point_m: Vector3<f64>, axis: Vector3<f64>, angle_rad: f64, law: Law) -> Self {
+        Hinge { body, hinge_point_m, axis: axis / axis.norm(), angle_rad, law, size_m: None }
     }
 
     /// Hinge angle jet `(θ [rad], θ̇ [rad/s], θ̈ [rad/s²])` at `t_s`.
@@ -194,9 +91,6 @@ impl MassPropsProvider for Hinge {
 }
 
 impl CarriedBody for Hinge {
-    fn kind(&self) -> &'static str {
-        "hinge"
-    }
     fn law(&self) -> Option<&Law> {
         Some(&self.law)
     }
@@ -210,6 +104,86 @@ impl CarriedBody for Hinge {
     fn coordinate(&self, t_s: f64) -> Jet {
         self.angle(t_s) * (180.0 / std::f64::consts::PI)
     }
+    /// The panel (`size_m[0]` along the axis, `size_m[1]` along the perpendicular from the
+    /// hinge line to the centre of mass, centred on it) turned by θ(t) about the hinge line,
+    /// with its outline; without `size_m`, the centre of mass.
+    fn sketch(&self, t_s: f64) -> Vec<Primitive> {
+        let (sn, cs) = self.angle(t_s).v.sin_cos();
+        let e = self.axis;
+        let kx = e.cross_matrix();
+        let r = Matrix3::identity() + sn * kx + (1.0 - cs) * (kx * kx);
+        let hp = self.hinge_point_m;
+        let cm = self.body.cm_m;
+        let turn = |p: Vector3<f64>| hp + r * (p - hp);
+        let Some([w, h]) = self.size_m else {
+            return vec![Primitive::new("(hinged panel, centre of mass)", Role::Point, 8.0, true, vec![turn(cm)])];
+        };
+        let u = cm - hp;
+        let u = u - u.dot(&e) * e;
+        let u = if u.norm() > 1e-12 { u / u.norm() } else { sketch::perpendicular(&e) };
+        let corners: Vec<Vector3<f64>> = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+            .iter()
+            .map(|(sw, sh)| turn(cm + sw * 0.5 * w * e + sh * 0.5 * h * u))
+            .collect();
+        let outline = vec![corners[0], corners[1], corners[2], corners[3], corners[0]];
+        vec![
+            Primitive::mesh("(hinged panel)", Role::Panel, true, (corners, vec![[0, 1, 2], [0, 2, 3]])),
+            Primitive::new("outline", Role::Outline, 2.0, true, outline),
+        ]
+    }
+}
+
+// ---- the scenario side: `kind = "hinge"` --------------------------------------------------
+
+/// `kind = "hinge"`: a rigid body turned about a hinge line.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HingeSpec {
+    /// Unique body name.
+    pub name: String,
+    /// Mass [kg].
+    pub mass_kg: f64,
+    /// Inertia about the body's own centre of mass, B axes, stowed pose [kg m²].
+    pub inertia_kgm2: InertiaSpec,
+    /// Centre of mass in B about C1, stowed pose [m].
+    pub cm_m: [f64; 3],
+    /// A point of the hinge line in B about C1 [m].
+    pub hinge_point_m: [f64; 3],
+    /// Hinge axis in B (normalised on input) [-].
+    pub hinge_axis: [f64; 3],
+    /// Total rotation stowed → deployed, right-handed about `hinge_axis` [deg].
+    pub angle_deg: f64,
+    /// Panel size for drawing [m].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size_m: Option<[f64; 2]>,
+    /// Programme of the angle.
+    pub law: LawSpec,
+}
+
+/// The hinge's own keys.
+const OWN_KEYS: &[KeyDoc] = &[
+    k("bodies.*.hinge_point_m", Vec3, "m", "a point of the hinge line in B").req(),
+    k("bodies.*.hinge_axis", Vec3, "", "hinge axis, unit vector in B (normalised on input, zero rejected)").req(),
+    k("bodies.*.angle_deg", Float, "deg", "total rotation stowed -> deployed, right-handed about hinge_axis")
+        .ge(-3600.0)
+        .le(3600.0)
+        .req(),
+];
+
+/// The hinge's schema rows.
+pub const KEYS: &[&[KeyDoc]] = &[rigid::MASS_KEYS, rigid::RIGID_KEYS, OWN_KEYS, rigid::SIZE_KEYS, law::KEYS];
+
+/// Check every rule of a hinge and build it.
+pub fn build(s: &HingeSpec, b: &BuildCtx) -> Result<Hinge, CoreError> {
+    let c = &b.ctx;
+    let rb = rigid::rigid(c, s.mass_kg, &s.inertia_kgm2, &s.cm_m)?;
+    c.vec("hinge_point_m", &s.hinge_point_m)?;
+    let e = c.unit("hinge_axis", &s.hinge_axis)?;
+    c.f("angle_deg", s.angle_deg)?;
+    rigid::check_size(c, &s.size_m)?;
+    let law = law::build_law(c, &s.law, b.base_dir)?;
+    let h = Hinge::new(rb, Vector3::from(s.hinge_point_m), e, s.angle_deg.to_radians(), law);
+    Ok(Hinge { size_m: s.size_m, ..h })
 }
 
 #[cfg(test)]
@@ -226,15 +200,8 @@ mod tests {
         let pts = cloud();
         let (m, c0, i0) = cloud_props(&pts);
         let body = RigidBody { mass_kg: m, inertia_kgm2: i0, cm_m: c0 };
-        let h = Hinge::new(
-            body,
-            Vector3::new(0.5, -0.4, 0.3),
-            Vector3::new(0.3, 1.0, -0.4),
-            2.4,
-            ramp(2.0, 60.0, 20.0),
-            "hinge",
-        )
-        .unwrap();
+        let h =
+            Hinge::new(body, Vector3::new(0.5, -0.4, 0.3), Vector3::new(0.3, 1.0, -0.4), 2.4, ramp(2.0, 60.0, 20.0));
         (h, pts)
     }
 
@@ -298,7 +265,7 @@ mod tests {
         let (m, a) = (2.0, 1.5);
         let hp = Vector3::new(0.3, -0.2, 0.7);
         let body = RigidBody { mass_kg: m, inertia_kgm2: Matrix3::zeros(), cm_m: hp + Vector3::new(a, 0.0, 0.0) };
-        let h = Hinge::new(body, hp, Vector3::new(0.0, 0.0, 2.0), 1.9, ramp(0.0, 30.0, 10.0), "h").unwrap();
+        let h = Hinge::new(body, hp, Vector3::new(0.0, 0.0, 2.0), 1.9, ramp(0.0, 30.0, 10.0));
         for i in 0..25 {
             let t = 0.5 + 1.17 * i as f64;
             let th = h.angle(t);
@@ -319,7 +286,7 @@ mod tests {
             (j.v - h.angle(15.0).v.to_degrees()).abs() < 1e-12 && (j.d - h.angle(15.0).d.to_degrees()).abs() < 1e-12
         );
         assert!((h.coordinate(40.0).v - 1.9f64.to_degrees()).abs() < 1e-12);
-        assert_eq!(h.kind(), "hinge");
+        assert_eq!(crate::mass::KindName::kind(&h), "hinge");
         assert_eq!(h.coordinate_name(), Some("angle_deg"));
         assert_eq!(h.static_after_s(), 30.0);
     }
@@ -327,12 +294,7 @@ mod tests {
     #[test]
     fn zero_angle_is_static_and_bad_input_is_rejected() {
         let (h, _) = cloud_hinge();
-        let z = Hinge::new(h.body, h.hinge_point_m, h.axis, 0.0, h.law.clone(), "b").unwrap();
+        let z = Hinge::new(h.body, h.hinge_point_m, h.axis, 0.0, h.law.clone());
         assert!(z.is_static() && z.static_after_s() == f64::NEG_INFINITY);
-        let e = Hinge::new(h.body, h.hinge_point_m, Vector3::zeros(), 1.0, h.law.clone(), "bodies[3]").unwrap_err();
-        assert!(e.to_string().contains("bodies[3].axis"), "{e}");
-        let mut b = h.body;
-        b.mass_kg = -1.0;
-        assert!(Hinge::new(b, h.hinge_point_m, h.axis, 1.0, h.law.clone(), "b").is_err());
     }
 }

@@ -3,7 +3,7 @@
 //! At sample times `t_i` the user gives, about C1 in B: the first moment S, the inertia tensor
 //! Θ^{C1} (six entries; off-diagonals are tensor entries −Σ m x y) and the relative angular
 //! momentum K_r^{C1}; the mass is a constant. Each of the twelve quantities is interpolated by
-//! its own C² cubic spline with zero end slopes (see [`TableLaw`](super::law::TableLaw)), so
+//! its own C² cubic spline with zero end slopes (see [`TableLaw`](crate::mass::law::TableLaw)), so
 //! Ṡ, S̈, Θ̇ and K̇_r are the spline's exact derivatives. Before the first row the first row is
 //! held, after the last row the last one, with zero derivatives.
 //!
@@ -12,13 +12,19 @@
 //! checked only at the rows ([`TableBody::min_eigen_check`]); the spline between rows may
 //! overshoot slightly.
 
-use super::csvtable::read_csv_table;
-use super::interp::{clamped_spline_m, cubic_eval, locate};
-use super::law::Law;
-use super::{CarriedBody, MassProps, MassPropsProvider};
-use crate::error::CoreError;
+use super::BuildCtx;
+use crate::error::{fmt_val, CoreError};
+use crate::keys::KeyType::*;
+use crate::keys::{k, KeyDoc};
+use crate::mass::csvtable::read_csv_table;
+use crate::mass::interp::{clamped_spline_m, cubic_eval, locate};
+use crate::mass::law::Law;
+use crate::mass::rigid;
+use crate::mass::sketch::{Primitive, Role};
+use crate::mass::{CarriedBody, MassProps, MassPropsProvider};
 use crate::math::Jet;
 use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// CSV columns of a table body, in this order in [`TableBody::new`]'s `values`.
@@ -192,7 +198,7 @@ impl MassPropsProvider for TableBody {
             h_rel_dot_kgm2_s2: vec(9, |x| x.d),
         }
     }
-    /// First and last sample (inside, every quantity is C²; see [`super::law::TableLaw`]).
+    /// First and last sample (inside, every quantity is C²; see [`crate::mass::law::TableLaw`]).
     fn breakpoints_s(&self) -> Vec<f64> {
         vec![self.t_s[0], self.t_s[self.t_s.len() - 1]]
     }
@@ -202,9 +208,6 @@ impl MassPropsProvider for TableBody {
 }
 
 impl CarriedBody for TableBody {
-    fn kind(&self) -> &'static str {
-        "table"
-    }
     fn law(&self) -> Option<&Law> {
         None
     }
@@ -219,13 +222,62 @@ impl CarriedBody for TableBody {
     fn motion_span_s(&self) -> (f64, f64) {
         (self.t_s[0], self.t_s[self.t_s.len() - 1])
     }
+    /// The centre of mass S(t)/m from the same splines the mass properties come from.
+    fn sketch(&self, t_s: f64) -> Vec<Primitive> {
+        let c = self.mass_props(t_s).first_moment_kgm / self.mass_kg;
+        vec![Primitive::new("(table body, centre of mass S/m)", Role::Diamond, 7.0, false, vec![c])]
+    }
+}
+
+// ---- the scenario side: `kind = "table"` --------------------------------------------------
+
+/// `kind = "table"`: mass properties about C1 from a CSV table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TableSpec {
+    /// Unique body name.
+    pub name: String,
+    /// Mass [kg] (constant).
+    pub mass_kg: f64,
+    /// CSV of the mass properties about C1 in B ([`TABLE_BODY_COLUMNS`]).
+    pub file: String,
+}
+
+/// The table body's own key.
+const OWN_KEYS: &[KeyDoc] =
+    &[k("bodies.*.file", Path, "", "CSV of mass properties about C1: t_s,Sx_kgm,...,Jxx_kgm2,...,Krx_kgm2_s,...")
+        .req()];
+
+/// The table body's schema rows.
+pub const KEYS: &[&[KeyDoc]] = &[rigid::MASS_KEYS, OWN_KEYS];
+
+/// Check every rule of a table body and build it: the file's rows, and at every row an inertia
+/// about C1 that keeps carrier + table positive definite.
+pub fn build(s: &TableSpec, b: &BuildCtx) -> Result<TableBody, CoreError> {
+    let c = &b.ctx;
+    c.f("mass_kg", s.mass_kg)?;
+    let path = crate::mass::resolve(b.base_dir, &s.file);
+    let tb = TableBody::from_csv(&path, &c.shown("file"), s.mass_kg)?;
+    if let Some(f) = tb.min_eigen_check(&b.carrier_inertia_kgm2) {
+        return Err(c.err(
+            "file",
+            format!("row {} (t = {} s)", f.row, fmt_val(f.t_s)),
+            format!(
+                "gives, with the carrier, an inertia about C1 that is not positive definite (smallest eigenvalue {})",
+                fmt_val(f.min_eigenvalue_kgm2)
+            ),
+            "table inertias that keep carrier + table positive definite at every row",
+        ));
+    }
+    Ok(tb)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mass::hinge::{Hinge, RigidBody};
+    use crate::mass::hinge::Hinge;
     use crate::mass::law::{RampLaw, RampShape};
+    use crate::mass::rigid::RigidBody;
     use crate::mass::testutil::{cloud, cloud_props, fd8, fmt_e, max_rel_diff};
     use std::fmt::Write as _;
 
@@ -239,9 +291,7 @@ mod tests {
             Vector3::new(0.3, 1.0, -0.4),
             2.4,
             law,
-            "h",
         )
-        .unwrap()
     }
 
     fn row_values(p: &MassProps) -> [f64; 12] {
@@ -309,7 +359,7 @@ mod tests {
         println!("table body vs hinge, max error / max magnitude (S,S',S'',Θ,Θ',K,K') {}", fmt_e(&worst));
         assert!(worst[0] < 1e-9 && worst[3] < 1e-9 && worst[5] < 1e-8, "{worst:?}");
         assert!(worst[1] < 1e-6 && worst[4] < 1e-6 && worst[6] < 1e-5 && worst[2] < 1e-4, "{worst:?}");
-        assert_eq!(tb.kind(), "table");
+        assert_eq!(crate::mass::KindName::kind(&tb), "table");
         assert_eq!(tb.motion_span_s(), (0.0, 42.0));
         assert_eq!(tb.progress(21.0), 0.5);
         assert_eq!(tb.progress(-3.0), 0.0);
