@@ -4,13 +4,14 @@
 //! sides also as the AVX2 build of the RK4 loop calls them (`*_avx2_*`, on a CPU with AVX2).
 //! `cargo bench -p deploydyn-core`.
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use deploydyn_core::dynamics::{AttitudeDynamics, GravityGradientOnly, TorqueTerm, STATE_DIM_IMPULSE};
+use deploydyn_core::dynamics::{AttitudeDynamics, GravityGradientOnly, STATE_DIM_IMPULSE};
 use deploydyn_core::integrate::rk4::rk4;
 use deploydyn_core::integrate::OdeSystem;
 use deploydyn_core::mass::bodies::Bodies;
 use deploydyn_core::mass::{MassPropsProvider, SystemProps};
 use deploydyn_core::math::krylov_to_quat;
 use deploydyn_core::orbit::CircularOrbit;
+use deploydyn_core::torque::TorqueTerm;
 use deploydyn_core::ScenarioSpec;
 use nalgebra::Vector3;
 

@@ -5,7 +5,8 @@
 //! `SimulationError` built from the structured error; long runs release the GIL and stop on
 //! Ctrl-C with `KeyboardInterrupt`.
 
-use deploydyn_core::mass::{CarriedBody, MassProps, MassPropsProvider};
+use deploydyn_core::mass::sketch::Primitive;
+use deploydyn_core::mass::{CarriedBody, KindName, MassProps, MassPropsProvider};
 use deploydyn_core::math::{krylov_to_quat as k2q, quat_to_krylov as q2k};
 use deploydyn_core::sim::{run_batch_opts, run_opts, RunOptions, RunOutput};
 use deploydyn_core::{CoreError, ScenarioSpec, COLUMNS};
@@ -161,7 +162,7 @@ fn output_rows(t_end_s: f64, output_step_s: f64) -> u64 {
 /// The scenario schema as JSON (key path, type, unit, default, bounds, choices, doc).
 #[pyfunction]
 fn schema_json() -> String {
-    deploydyn_core::schema::schema_json()
+    deploydyn_core::scenario::schema_json()
 }
 
 /// Validate a scenario in the core; raises `deploydyn.ConfigError`; returns the warnings.
@@ -286,8 +287,8 @@ fn props_dict<'py>(py: Python<'py>, body: &MassProps) -> PyResult<Bound<'py, PyD
 #[pyfunction]
 fn mass_props<'py>(py: Python<'py>, spec_json: &str, t_s: f64) -> PyResult<Bound<'py, PyDict>> {
     let spec = parse(spec_json).map_err(|e| core_err(py, e))?;
-    spec.validate().map_err(|e| core_err(py, e))?;
-    let bodies = spec.bodies().map_err(|e| core_err(py, e))?;
+    let bodies =
+        guarded(|| spec.check(deploydyn_core::scenario::DEFAULT_MAX_ROWS))?.map_err(|e| core_err(py, e))?.bodies;
     let carrier = spec.carrier();
     let d = PyDict::new(py);
     if let Some(deploydyn_core::mass::bodies::Body::Ring(r)) = bodies.get("antenna") {
@@ -330,6 +331,85 @@ fn mass_props<'py>(py: Python<'py>, spec_json: &str, t_s: f64) -> PyResult<Bound
     s.set_item("kr_dot_kgm2_s2", v3(&sys.kr_dot_kgm2_s2))?;
     d.set_item("system", s)?;
     Ok(d)
+}
+
+/// One body's drawing at several times: per part its label, role, size, `near` flag, faces and
+/// the points of every time (row-major, times × points × 3).
+struct BodyDrawing {
+    name: String,
+    kind: &'static str,
+    parts: Vec<(Primitive, Vec<f64>)>,
+}
+
+/// Each carried body's drawing at every time of `times` (from the kind's own `sketch`), in
+/// scenario order: `[{"name", "kind", "parts": [{"label", "role", "size", "near", "faces",
+/// "points"}]}]` with `points` an array (len(times), n, 3) in B about C1 [m].
+fn sketches(spec: &ScenarioSpec, times: &[f64]) -> Result<Vec<BodyDrawing>, CoreError> {
+    let bodies = spec.check(deploydyn_core::scenario::DEFAULT_MAX_ROWS)?.bodies;
+    let mut out = vec![];
+    for b in &bodies.items {
+        let mut parts: Vec<(Primitive, Vec<f64>)> = vec![];
+        for (k, &t) in times.iter().enumerate() {
+            for (i, p) in b.body.sketch(t).into_iter().enumerate() {
+                let flat = p.points_m.iter().flatten().copied();
+                match parts.get_mut(i) {
+                    Some((first, pts)) if first.points_m.len() == p.points_m.len() => pts.extend(flat),
+                    Some(_) => {
+                        return Err(CoreError::config(
+                            format!("bodies.{}", b.name),
+                            format!("t = {t} s"),
+                            "changes the number of points of a drawn part",
+                            "a sketch with fixed topology",
+                        ))
+                    }
+                    None if k == 0 => {
+                        let pts: Vec<f64> = flat.collect();
+                        parts.push((p, pts));
+                    }
+                    None => {
+                        return Err(CoreError::config(
+                            format!("bodies.{}", b.name),
+                            format!("t = {t} s"),
+                            "changes the number of drawn parts",
+                            "a sketch with fixed topology",
+                        ))
+                    }
+                }
+            }
+        }
+        out.push(BodyDrawing { name: b.name.clone(), kind: b.body.kind(), parts });
+    }
+    Ok(out)
+}
+
+/// The drawing of every carried body at the times `times_s` (see the core's `sketch`).
+#[pyfunction]
+fn body_sketch<'py>(py: Python<'py>, spec_json: &str, times_s: Vec<f64>) -> PyResult<Bound<'py, PyList>> {
+    let spec = parse(spec_json).map_err(|e| core_err(py, e))?;
+    let drawings = guarded(|| sketches(&spec, &times_s))?.map_err(|e| core_err(py, e))?;
+    let out = PyList::empty(py);
+    for b in drawings {
+        let d = PyDict::new(py);
+        d.set_item("name", b.name)?;
+        d.set_item("kind", b.kind)?;
+        let parts = PyList::empty(py);
+        for (p, pts) in b.parts {
+            let pd = PyDict::new(py);
+            let n = p.points_m.len();
+            pd.set_item("label", p.label)?;
+            let role =
+                serde_json::to_value(p.role).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default();
+            pd.set_item("role", role)?;
+            pd.set_item("size", p.size)?;
+            pd.set_item("near", p.near)?;
+            pd.set_item("faces", p.faces.iter().map(|f| f.to_vec()).collect::<Vec<_>>())?;
+            pd.set_item("points", PyArray1::from_vec(py, pts).reshape([times_s.len(), n, 3])?)?;
+            parts.append(pd)?;
+        }
+        d.set_item("parts", parts)?;
+        out.append(d)?;
+    }
+    Ok(out)
 }
 
 /// Krylov angles (roll, pitch, yaw) [rad] to Λ (scalar first).
@@ -378,6 +458,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(mass_props, m)?)?;
+    m.add_function(wrap_pyfunction!(body_sketch, m)?)?;
     m.add_function(wrap_pyfunction!(krylov_to_quat, m)?)?;
     m.add_function(wrap_pyfunction!(inertial_attitude, m)?)?;
     m.add_function(wrap_pyfunction!(quat_to_krylov, m)?)?;
