@@ -404,7 +404,7 @@ def perf_binding(scenarios: dict[str, dd.Scenario | tuple[str, str]], runs: int,
     perf = shutil.which("perf")
     if perf is None:
         return {"error": "perf is not installed"}
-    from run import parse_perf_report  # type: ignore[import-not-found]
+    from _common import parse_perf_report  # type: ignore[import-not-found]
 
     out: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as td:
@@ -662,12 +662,9 @@ def variants_md(res: dict[str, Any]) -> list[str]:
 
 
 def _brief(sym: str) -> str:
-    try:
-        from run import brief  # type: ignore[import-not-found]
+    from _common import brief  # type: ignore[import-not-found]
 
-        return brief(sym).replace("|", "\\|")
-    except ImportError:
-        return sym
+    return brief(sym).replace("|", "\\|")
 
 
 def main(argv: list[str] | None = None) -> int:

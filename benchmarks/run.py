@@ -67,6 +67,7 @@ import deploydyn as dd  # noqa: E402
 from deploydyn import _core  # noqa: E402
 
 import issue_cases  # noqa: E402
+from _common import brief, parse_perf_report  # noqa: E402
 
 MU_EARTH = 3.986004418e14
 R_EARTH = 6378137.0
@@ -760,18 +761,6 @@ def bench_criterion() -> dict[str, Any]:
     return {"rows": rows, "cmd": " ".join(cmd)}
 
 
-def parse_perf_report(text: str, top: int) -> list[dict[str, Any]]:
-    rows = []
-    pat = re.compile(r"^\s*([\d.]+)%\s+(\S+)\s+\[(.)\]\s+(.*?)\s*(?:-\s+-\s*)?$")
-    for line in text.splitlines():
-        if line.startswith("#"):
-            continue
-        m = pat.match(line)
-        if m:
-            rows.append({"pct": float(m.group(1)), "dso": m.group(2), "kind": m.group(3), "symbol": m.group(4).strip()})
-    return rows[:top]
-
-
 def bench_profile(runs: int) -> dict[str, Any]:
     out: dict[str, Any] = {}
     perf = shutil.which("perf") or ("/usr/bin/perf" if Path("/usr/bin/perf").exists() else None)
@@ -824,18 +813,6 @@ def fmt_ns(ns: float) -> str:
 def short_sym(s: str, n: int = 110) -> str:
     s = s.replace("|", "\\|")
     return s if len(s) <= n else s[: n - 1] + "…"
-
-
-def brief(sym: str) -> str:
-    """`<a::b::T<P> as c::Tr<7>>::rhs` -> `T::rhs`; `a::b::f` -> `b::f`."""
-    prev = None
-    while prev != sym:
-        prev = sym
-        sym = re.sub(r"<([^<>]*)>", lambda m: m.group(0) if " as " in m.group(1) else "", sym)
-    m = re.match(r"<(\S+) as \S+>::(\w+)", sym)
-    if m:
-        sym = f"{m.group(1)}::{m.group(2)}"
-    return "::".join(sym.split("::")[-2:])
 
 
 def rigid_profile_text(res: dict[str, Any]) -> str:
