@@ -33,7 +33,7 @@ sys.path.insert(0, str(ROOT / "python"))
 
 import deploydyn as dd  # noqa: E402
 from deploydyn.design import design  # noqa: E402
-from deploydyn.design_spec import DesignSpec  # noqa: E402
+from deploydyn.design.spec import DesignSpec  # noqa: E402
 
 EX = ROOT / "examples"
 WO = math.sqrt(3.986004418e14 / (6378137.0 + 600e3) ** 3)

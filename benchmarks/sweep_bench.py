@@ -52,13 +52,13 @@ def _cpu_model() -> str:
 
 
 def _command() -> list[str]:
-    """``python -m deploydyn sweep`` when cli.py has the sweep commands, else sweep_cli."""
+    """``python -m deploydyn sweep`` when deploydyn.cli has the sweep commands, else deploydyn.cli.sweep."""
     probe = subprocess.run(
         [sys.executable, "-m", "deploydyn", "sweep", "--help"], capture_output=True, text=True, timeout=60
     )
     if probe.returncode == 0:
         return [sys.executable, "-m", "deploydyn", "sweep"]
-    return [sys.executable, "-m", "deploydyn.sweep_cli", "sweep"]
+    return [sys.executable, "-m", "deploydyn.cli.sweep", "sweep"]
 
 
 def _run(cmd: list[str]) -> tuple[float, float]:

@@ -11,8 +11,6 @@ import importlib
 import importlib.util
 from types import ModuleType
 
-from .errors import MissingExtraError
-
 #: feature module -> (extra, what it is for)
 EXTRAS: dict[str, tuple[str, str]] = {
     "matplotlib": ("plot", "figures"),
@@ -29,6 +27,16 @@ EXTRAS: dict[str, tuple[str, str]] = {
     "cma": ("design", "programme design"),
     "pymoo": ("design", "programme design"),
 }
+
+
+class MissingExtraError(ImportError):
+    """A feature needs an optional dependency that is not installed (also
+    ``deploydyn.errors.MissingExtraError``)."""
+
+    def __init__(self, feature: str, extra: str) -> None:
+        self.feature = feature
+        self.extra = extra
+        super().__init__(f"{feature} needs the '{extra}' extra: pip install 'deploydyn[{extra}]'")
 
 
 def available(module: str) -> bool:

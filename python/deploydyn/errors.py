@@ -3,7 +3,8 @@ except the helpers, so that every layer (key paths, scenarios, sweeps) can raise
 
 They are re-exported where they were first defined: ``deploydyn.ConfigError`` and
 ``deploydyn.config.ConfigError``; ``deploydyn.sweeps.SweepError``, ``SweepRuntimeError`` and
-``SweepInterrupted``.
+``SweepInterrupted``. :class:`MissingExtraError` is defined beside the optional imports that raise
+it (``deploydyn._extras``, below every other module) and re-exported here.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import re
 from pathlib import Path
 from typing import Any
 
+from ._extras import MissingExtraError
 from ._util import short_repr
 
 __all__ = ["ConfigError", "DeploydynWarning", "MissingExtraError", "SimulationError", "SweepError", "SweepInterrupted", "SweepRuntimeError"]
@@ -75,15 +77,6 @@ class ConfigError(ValueError):
 
 def _rebuild_config_error(key: str, message: str) -> ConfigError:
     return ConfigError(key, message=message)
-
-
-class MissingExtraError(ImportError):
-    """A feature needs an optional dependency that is not installed."""
-
-    def __init__(self, feature: str, extra: str) -> None:
-        self.feature = feature
-        self.extra = extra
-        super().__init__(f"{feature} needs the '{extra}' extra: pip install 'deploydyn[{extra}]'")
 
 
 class DeploydynWarning(UserWarning):

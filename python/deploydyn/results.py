@@ -16,7 +16,7 @@ import numpy as np
 from . import _core
 from .config import Scenario
 
-__all__ = ["COLUMNS", "Result", "split_unit", "write_csv", "write_csv_table"]
+__all__ = ["COLUMNS", "Result", "dcm_from_quat", "split_unit", "write_csv", "write_csv_table"]
 
 #: The output columns, in order (the header of ``timeseries.csv``); defined once, in the core
 #: (``deploydyn_core::sim::COLUMNS``). The tests compare it with the contract of the issue.
@@ -234,3 +234,23 @@ def write_csv_table(columns: Iterable[str], data: np.ndarray, path: str | os.Pat
         for start in range(0, data.shape[0], chunk):
             rows = data[start : start + chunk].tolist()
             fh.write("".join(",".join(map(repr, row)) + "\n" for row in rows))
+
+
+# --------------------------------------------------------------------------------------------
+# Rotation matrices of quaternions (numpy, vectorised, scalar first; for drawing and checks)
+# --------------------------------------------------------------------------------------------
+def dcm_from_quat(q: np.ndarray) -> np.ndarray:
+    """``R(q)`` of (..., 4) unit quaternions taking A into B: ``v_A = R v_B`` (MODEL-NOTES)."""
+    q = np.asarray(q, dtype=np.float64)
+    l0, l1, l2, l3 = np.moveaxis(q, -1, 0)
+    r = np.empty(q.shape[:-1] + (3, 3))
+    r[..., 0, 0] = 1.0 - 2.0 * (l2 * l2 + l3 * l3)
+    r[..., 0, 1] = 2.0 * (l1 * l2 - l0 * l3)
+    r[..., 0, 2] = 2.0 * (l1 * l3 + l0 * l2)
+    r[..., 1, 0] = 2.0 * (l1 * l2 + l0 * l3)
+    r[..., 1, 1] = 1.0 - 2.0 * (l1 * l1 + l3 * l3)
+    r[..., 1, 2] = 2.0 * (l2 * l3 - l0 * l1)
+    r[..., 2, 0] = 2.0 * (l1 * l3 - l0 * l2)
+    r[..., 2, 1] = 2.0 * (l2 * l3 + l0 * l1)
+    r[..., 2, 2] = 1.0 - 2.0 * (l1 * l1 + l2 * l2)
+    return r

@@ -1,0 +1,828 @@
+"""Programme design: search deployment programmes (laws, durations, ramps, start times, order)
+for the least attitude disturbance, under constraints, optionally robust to dispersions.
+
+    import deploydyn as dd
+    from deploydyn.design import design
+    res = design("examples/design_sequence.toml", out="out/design")
+    res.best, res.best_objective, res.best_scenario
+
+The design file is described in ``docs/design.md`` (parsed by :mod:`deploydyn.design.spec`).
+Every candidate is a scenario run by :func:`deploydyn.simulate_batch` (locally, all cores) or by
+Dask workers, in batches of one optimiser generation; every evaluation is one row of the SQLite
+ledger ``DIR/design.sqlite`` (WAL, keyed by a hash of the candidate, committed per batch), so a
+design that is killed resumes where it stopped: the optimisers are deterministic for their seed,
+a rerun asks the same candidates, finds them in the ledger and simulates only the new ones.
+
+Optimisers come from libraries: CMA-ES (``cma``), differential evolution and Nelder–Mead
+(SciPy), NSGA-II (``pymoo``). They work in the unit box of the continuous free keys; each
+combination of categorical choices is searched on its own share of the budget.
+Constraints: a candidate that violates one ranks behind every feasible candidate, and among
+infeasible candidates the smaller total relative violation ranks first (a penalty of
+``1e9 * (1 + violation)``; a failed run scores ``1e12``). NSGA-II takes the constraints directly.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import re
+import sqlite3
+import sys
+import threading
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import keypath
+from .._version import __version__
+from ..config import Scenario
+from .spec import Combo, DesignSpec
+from .._extras import need
+from ..errors import ConfigError
+
+__all__ = ["LEDGER_NAME", "DesignInterrupted", "DesignResult", "design"]
+
+LEDGER_NAME = "design.sqlite"
+#: Score of an infeasible candidate: INFEASIBLE * (1 + total relative violation).
+INFEASIBLE = 1e9
+#: Score of a candidate whose run failed (or whose objective is not a number).
+FAILED = 1e12
+_SCHEMA_VERSION = 1
+
+
+class DesignInterrupted(Exception):
+    """The ``stop`` event was set (SIGINT/SIGTERM in the CLI); the ledger keeps every batch."""
+
+    def __init__(self, ledger: Path, evaluations: int) -> None:
+        super().__init__("design interrupted")
+        self.ledger = ledger
+        self.evaluations = evaluations
+
+
+class _Budget(Exception):
+    pass
+
+
+# --------------------------------------------------------------------------------------------
+# Evaluation records and the ledger
+# --------------------------------------------------------------------------------------------
+@dataclass
+class Record:
+    """One evaluated candidate."""
+
+    hash: str
+    combo: int
+    values: dict[str, Any]
+    status: str  # "ok" | "infeasible" | "failed"
+    objectives: list[float]
+    constraints: list[float]
+    violation: float
+    score: float  # what the single-objective optimisers minimise
+    message: str | None = None
+    n_failed: int = 0
+    seq: int = -1
+
+    @property
+    def feasible(self) -> bool:
+        return self.status == "ok"
+
+    @property
+    def objective(self) -> float:
+        return self.objectives[0] if self.objectives else math.nan
+
+
+def _candidate_hash(combo: int, values: Mapping[str, Any]) -> str:
+    text = json.dumps({"combo": combo, "values": values}, sort_keys=True, allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+class Ledger:
+    """``DIR/design.sqlite``: one row per evaluation, keyed by the candidate's hash."""
+
+    def __init__(self, path: Path, sha256: str, restart: bool) -> None:
+        self.path = path
+        if restart and path.exists():
+            for suffix in ("", "-wal", "-shm"):
+                p = Path(str(path) + suffix)
+                if p.exists():
+                    p.unlink()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.db = sqlite3.connect(str(path), timeout=30.0, check_same_thread=False)
+        self.db.execute("PRAGMA journal_mode=WAL")
+        self.db.execute("PRAGMA synchronous=NORMAL")
+        self.db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
+        self.db.execute(
+            "CREATE TABLE IF NOT EXISTS evals (hash TEXT PRIMARY KEY, seq INTEGER UNIQUE, combo INTEGER, "
+            "vals TEXT, status TEXT, objectives TEXT, constraints TEXT, violation REAL, score REAL, "
+            "message TEXT, n_failed INTEGER)"
+        )
+        meta = dict(self.db.execute("SELECT key, value FROM meta").fetchall())
+        if meta and meta.get("design_sha256") != sha256:
+            self.db.close()
+            raise ConfigError(
+                str(path),
+                message=f"{path}: holds a design from another design file (sha256 {str(meta.get('design_sha256'))[:12]}...); "
+                "allowed: the same design file, or --restart (restart=True) to discard the ledger",
+            )
+        if not meta:
+            with self.db:
+                self.db.executemany(
+                    "INSERT INTO meta VALUES (?, ?)",
+                    [("design_sha256", sha256), ("schema_version", str(_SCHEMA_VERSION)), ("deploydyn_version", __version__)],
+                )
+        self._seq = int(self.db.execute("SELECT COALESCE(MAX(seq), -1) FROM evals").fetchone()[0]) + 1
+
+    def __len__(self) -> int:
+        return int(self.db.execute("SELECT COUNT(*) FROM evals").fetchone()[0])
+
+    def get(self, hashes: Sequence[str]) -> dict[str, Record]:
+        out: dict[str, Record] = {}
+        hs = list(dict.fromkeys(hashes))
+        for i in range(0, len(hs), 500):
+            part = hs[i : i + 500]
+            q = "SELECT * FROM evals WHERE hash IN ({})".format(",".join("?" * len(part)))
+            for row in self.db.execute(q, part):
+                out[row[0]] = _row_record(row)
+        return out
+
+    def put(self, records: Sequence[Record]) -> None:
+        rows = []
+        for r in records:
+            r.seq = self._seq
+            self._seq += 1
+            rows.append(
+                (r.hash, r.seq, r.combo, json.dumps(r.values), r.status, json.dumps(_nan_none(r.objectives)),
+                 json.dumps(_nan_none(r.constraints)), _finite(r.violation), r.score, r.message, r.n_failed)
+            )
+        with self.db:
+            self.db.executemany("INSERT OR IGNORE INTO evals VALUES (?,?,?,?,?,?,?,?,?,?,?)", rows)
+
+    def all(self) -> list[Record]:
+        return [_row_record(r) for r in self.db.execute("SELECT * FROM evals ORDER BY seq")]
+
+    def meta_json(self, key: str) -> Any:
+        row = self.db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
+        return None if row is None else json.loads(row[0])
+
+    def set_meta_json(self, key: str, value: Any) -> None:
+        with self.db:
+            self.db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, json.dumps(value, default=str)))
+
+    def close(self) -> None:
+        self.db.close()
+
+
+def _nan_none(xs: Sequence[float]) -> list[float | None]:
+    return [x if math.isfinite(x) else None for x in xs]
+
+
+def _finite(x: float) -> float | None:
+    return x if math.isfinite(x) else None
+
+
+def _row_record(row: Sequence[Any]) -> Record:
+    h, seq, combo, vals, status, objs, cons, viol, score, msg, nf = row
+    f = lambda xs: [math.nan if x is None else float(x) for x in json.loads(xs)]
+    return Record(h, int(combo), json.loads(vals), status, f(objs), f(cons),
+                  math.inf if viol is None else float(viol), float(score), msg, int(nf), int(seq))
+
+
+# --------------------------------------------------------------------------------------------
+# Runners: simulate_batch locally or on Dask
+# --------------------------------------------------------------------------------------------
+def _strip(summary: dict[str, Any]) -> dict[str, Any]:
+    summary.pop("scenario", None)
+    summary.pop("columns", None)
+    return summary
+
+
+def remote_batch(spec_jsons: Sequence[str], threads: int = 1) -> list[dict[str, Any]]:
+    """Run resolved scenarios (JSON) on a Dask worker; summaries in input order."""
+    from ..api import simulate_batch
+
+    scs = [Scenario(json.loads(s), _validated=True) for s in spec_jsons]
+    return [_strip(s) for s in simulate_batch(scs, threads=threads)]
+
+
+class _LocalRunner:
+    def __init__(self, threads: int | None) -> None:
+        self.threads = threads
+        self.label = f"local, {threads or os.cpu_count()} threads"
+
+    def run(self, scenarios: Sequence[Scenario]) -> list[dict[str, Any]]:
+        from ..api import simulate_batch
+
+        return [_strip(s) for s in simulate_batch(scenarios, threads=self.threads)]
+
+    def close(self) -> None:
+        pass
+
+
+class _DaskRunner:
+    def __init__(self, dask_local: int | None, scheduler: str | None) -> None:
+        from dask.distributed import Client, LocalCluster
+
+        self.cluster = None
+        if scheduler is not None:
+            self.client = Client(scheduler, timeout="20s")
+            self.label = f"Dask scheduler {scheduler}"
+        else:
+            self.cluster = LocalCluster(n_workers=int(dask_local or 1), threads_per_worker=1, processes=True,
+                                        dashboard_address=None)
+            self.client = Client(self.cluster)
+            self.label = f"Dask LocalCluster of {dask_local} workers"
+        self.workers = max(1, len(self.client.scheduler_info().get("workers", {})) or int(dask_local or 1))
+
+    def run(self, scenarios: Sequence[Scenario]) -> list[dict[str, Any]]:
+        specs = [s.to_json() for s in scenarios]
+        k = max(1, min(len(specs), self.workers * 2))
+        size = -(-len(specs) // k)
+        chunks = [specs[i : i + size] for i in range(0, len(specs), size)]
+        futs = self.client.map(remote_batch, chunks, pure=False)
+        out: list[dict[str, Any]] = []
+        for part in self.client.gather(futs):
+            out.extend(part)
+        return out
+
+    def close(self) -> None:
+        try:
+            self.client.close()
+        finally:
+            if self.cluster is not None:
+                self.cluster.close()
+
+
+# --------------------------------------------------------------------------------------------
+# Evaluating candidates
+# --------------------------------------------------------------------------------------------
+_SEG = re.compile(r"([A-Za-z_]\w*)((?:\[\d+\])*)")
+
+
+def _metric(summary: Mapping[str, Any], name: str) -> float:
+    """The numeric field ``name`` (``final.krylov_deg[1]``, ``turn_deg[0]``) of a summary."""
+    v: Any = summary
+    try:
+        for part in name.split("."):
+            m = _SEG.fullmatch(part)
+            if m is None:
+                raise KeyError(name)
+            v = v[m.group(1)]
+            for i in re.findall(r"\[(\d+)\]", m.group(2)):
+                v = v[int(i)]
+    except (KeyError, IndexError, TypeError):
+        raise KeyError(name) from None
+    if isinstance(v, bool):
+        return float(v)
+    if v is None:
+        return math.nan
+    if not isinstance(v, (int, float)):
+        raise KeyError(name)
+    return float(v)
+
+
+class _Evaluator:
+    def __init__(self, spec: DesignSpec, runner: Any, ledger: Ledger, stop: threading.Event | None,
+                 on_batch: Callable[[], None]) -> None:
+        self.spec = spec
+        self.runner = runner
+        self.ledger = ledger
+        self.stop = stop
+        self.on_batch = on_batch
+        self.draws = spec.robust.draws() if spec.robust is not None else None
+        self.terms = list(spec.objectives) + [c.term for c in spec.constraints]
+        self.asked = 0  # candidates the optimisers asked for (the budget)
+        self.simulated = 0  # candidates simulated by this call (not found in the ledger)
+        self.runs = 0  # scenarios run by this call
+        self.records: list[Record] = []  # in the order asked (duplicates included)
+        self.sim_wall = 0.0
+
+    # the scenarios of one candidate: nominal, or one per dispersion
+    def _scenarios(self, combo: Combo, values: Mapping[str, Any]) -> list[Scenario]:
+        d = combo.scenario_dict(values)
+        if self.draws is None:
+            return [Scenario(d, _validated=True)]  # every rule is checked again by the core
+        out = []
+        js = json.dumps(d)
+        for disp in self.draws:
+            dd_ = json.loads(js)
+            for k, v in disp.items():
+                keypath.assign(dd_, k, v)
+            out.append(Scenario(dd_, _validated=True))
+        return out
+
+    def _record(self, h: str, combo: Combo, values: dict[str, Any], scs: Sequence[Scenario],
+                sums: Sequence[Mapping[str, Any]]) -> Record:
+        per_term: list[list[float]] = [[] for _ in self.terms]
+        n_failed = 0
+        message = None
+        for sc, s in zip(scs, sums, strict=True):
+            if s.get("status") == "failed":
+                n_failed += 1
+                message = message or str(s.get("message"))
+                continue
+            for j, t in enumerate(self.terms):
+                env: dict[str, float] = {}
+                try:
+                    for name in t.metrics:
+                        env[name] = _metric(s, name)
+                except KeyError as e:
+                    n_failed += 1
+                    message = message or f"the summary has no numeric field {e.args[0]}"
+                    break
+                d = sc._d
+                for name in t.keys:
+                    v = keypath.get(d, name)
+                    env[name] = float(v) if isinstance(v, (int, float)) else math.nan
+                per_term[j].append(t.expr.evaluate(env))
+        n_obj = len(self.spec.objectives)
+        if n_failed:
+            nan = [math.nan] * len(self.terms)
+            return Record(h, combo.index, values, "failed", nan[:n_obj], nan[n_obj:], math.inf, FAILED,
+                          f"{n_failed} of {len(scs)} runs failed: {message}", n_failed)
+        red = [self.spec.robust.reduce(v) if self.spec.robust is not None else v[0] for v in per_term]
+        objs, cons = red[:n_obj], red[n_obj:]
+        viol = sum(c.violation(v) for c, v in zip(self.spec.constraints, cons, strict=True))
+        if not all(math.isfinite(o) for o in objs):
+            return Record(h, combo.index, values, "failed", objs, cons, viol, FAILED, "the objective is not a number")
+        if viol > 0:
+            return Record(h, combo.index, values, "infeasible", objs, cons, viol, INFEASIBLE * (1.0 + min(viol, 1e3)))
+        return Record(h, combo.index, values, "ok", objs, cons, 0.0, objs[0])
+
+    def evaluate(self, combo: Combo, points: Sequence[Sequence[float]] | None = None,
+                 values_list: Sequence[dict[str, Any]] | None = None, count: bool = True) -> list[Record]:
+        if self.stop is not None and self.stop.is_set():
+            raise DesignInterrupted(self.ledger.path, len(self.ledger))
+        if values_list is None:
+            values_list = [combo.values(u) for u in (points or [])]
+        if count:
+            room = self.spec.budget - self.asked
+            if room <= 0:
+                raise _Budget
+            values_list = list(values_list)[:room]
+            self.asked += len(values_list)
+        hashes = [_candidate_hash(combo.index, v) for v in values_list]
+        known = self.ledger.get(hashes)
+        todo: dict[str, dict[str, Any]] = {}
+        for h, v in zip(hashes, values_list, strict=True):
+            if h not in known and h not in todo:
+                todo[h] = v
+        if todo:
+            groups = [(h, v, self._scenarios(combo, v)) for h, v in todo.items()]
+            flat = [s for _, _, scs in groups for s in scs]
+            t0 = time.perf_counter()
+            sums = self.runner.run(flat)
+            self.sim_wall += time.perf_counter() - t0
+            new, i = [], 0
+            for h, v, scs in groups:
+                new.append(self._record(h, combo, v, scs, sums[i : i + len(scs)]))
+                i += len(scs)
+            self.ledger.put(new)
+            self.simulated += len(new)
+            self.runs += len(flat)
+            known.update({r.hash: r for r in new})
+        out = [known[h] for h in hashes]
+        if count:
+            self.records.extend(out)
+        self.on_batch()
+        return out
+
+
+# --------------------------------------------------------------------------------------------
+# The optimisers (from libraries; they see the unit box of a combination)
+# --------------------------------------------------------------------------------------------
+def _x0(spec: DesignSpec, combo: Combo) -> list[float]:
+    cur = {}
+    for f in combo.free:
+        try:
+            cur[f.key] = spec.base.get(f.key)
+        except (KeyError, IndexError, TypeError, ConfigError):
+            pass
+    inside = all(
+        isinstance(cur.get(f.key), (int, float)) and f.lo <= cur[f.key] <= f.hi for f in combo.free if f.kind == "real"
+    )
+    return combo.unit(cur) if inside else [0.5] * len(combo.dims)
+
+
+def _run_cmaes(spec: DesignSpec, combo: Combo, ev: _Evaluator, budget: int) -> None:
+    import warnings
+
+    need("cma", "design with method = \"cmaes\"")
+    import cma
+
+    d = len(combo.dims)
+    pop = spec.popsize or (4 + int(3 * math.log(d)))
+    x0 = _x0(spec, combo)
+    rng = np.random.default_rng(np.random.SeedSequence(spec.seed, spawn_key=(combo.index,)))
+    start = ev.asked
+    restart = 0
+    while ev.asked - start < budget:
+        opts = {"bounds": [0.0, 1.0], "popsize": pop, "seed": int(spec.seed + 7919 * restart + 104729 * combo.index) % (2**31 - 1) + 1,
+                "verbose": -9, "maxfevals": budget - (ev.asked - start), "tolx": 1e-10, "tolfun": 1e-14,
+                "tolflatfitness": 10}
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            es = cma.CMAEvolutionStrategy(x0, spec.sigma0, opts)
+            while not es.stop() and ev.asked - start < budget:
+                X = es.ask()
+                left = budget - (ev.asked - start)
+                recs = ev.evaluate(combo, [list(x) for x in X[:left]])
+                if len(recs) < len(X):
+                    return
+                es.tell(X, [r.score for r in recs])
+        restart += 1
+        pop *= 2  # IPOP: restart from a random point with twice the population
+        x0 = list(rng.uniform(0.0, 1.0, d))
+
+
+def _run_de(spec: DesignSpec, combo: Combo, ev: _Evaluator, budget: int) -> None:
+    need("scipy", "design with method = \"de\"")
+    from scipy.optimize import differential_evolution
+
+    d = len(combo.dims)
+    mult = max(1, (spec.popsize or 15 * d) // d)
+    size = mult * d
+    maxiter = max(0, budget // size - 1)
+
+    def f(X: np.ndarray) -> np.ndarray:
+        pts = [list(X[:, j]) for j in range(X.shape[1])]
+        recs = ev.evaluate(combo, pts)
+        out = np.full(len(pts), FAILED * 10)
+        out[: len(recs)] = [r.score for r in recs]
+        return out
+
+    if budget < size:  # too small for a population: sample it once
+        ev.evaluate(combo, list(np.random.default_rng(spec.seed).uniform(0, 1, (budget, d))))
+        return
+    differential_evolution(f, [(0.0, 1.0)] * d, popsize=mult, maxiter=maxiter, seed=spec.seed + combo.index,
+                           vectorized=True, updating="deferred", polish=False, init="latinhypercube")
+
+
+def _run_nelder_mead(spec: DesignSpec, combo: Combo, ev: _Evaluator, budget: int) -> None:
+    need("scipy", "design with method = \"nelder-mead\"")
+    from scipy.optimize import minimize
+
+    start = ev.asked
+
+    def f(x: np.ndarray) -> float:
+        if ev.asked - start >= budget:
+            raise _Budget
+        return ev.evaluate(combo, [list(x)])[0].score
+
+    try:
+        minimize(f, np.asarray(_x0(spec, combo)), method="Nelder-Mead", bounds=[(0.0, 1.0)] * len(combo.dims),
+                 options={"maxfev": budget, "xatol": 1e-9, "fatol": 1e-14, "adaptive": len(combo.dims) > 3})
+    except _Budget:
+        pass
+
+
+def _run_nsga2(spec: DesignSpec, combo: Combo, ev: _Evaluator, budget: int) -> None:
+    need("pymoo", "design with method = \"nsga2\"")
+    try:  # pymoo prints a note when its compiled modules are missing; the pure-Python ones are used
+        from pymoo.config import Config
+
+        Config.warnings["not_compiled"] = False
+    except (ImportError, AttributeError, KeyError, TypeError):  # pragma: no cover - other pymoo versions
+        Config = None
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.core.problem import Problem
+    from pymoo.optimize import minimize
+
+    n_obj = len(spec.objectives)
+    n_con = len(spec.constraints)
+
+    class _P(Problem):
+        def __init__(self) -> None:
+            super().__init__(n_var=len(combo.dims), n_obj=n_obj, n_ieq_constr=n_con, xl=0.0, xu=1.0)
+
+        def _evaluate(self, X: np.ndarray, out: dict[str, Any], *a: Any, **k: Any) -> None:
+            recs = ev.evaluate(combo, [list(x) for x in X])
+            F = np.full((len(X), n_obj), FAILED)
+            G = np.full((len(X), n_con), FAILED)
+            for i, r in enumerate(recs):
+                if r.status != "failed":
+                    F[i] = r.objectives
+                    for j, c in enumerate(spec.constraints):
+                        v = r.constraints[j]
+                        g = -math.inf
+                        if c.max is not None:
+                            g = max(g, v - c.max)
+                        if c.min is not None:
+                            g = max(g, c.min - v)
+                        G[i, j] = g
+            out["F"] = F
+            if n_con:
+                out["G"] = G
+
+    pop = spec.popsize or 40
+    if budget < pop:
+        pop = max(2, budget)
+    minimize(_P(), NSGA2(pop_size=pop), ("n_eval", budget), seed=spec.seed + combo.index, verbose=False)
+
+
+_METHODS: dict[str, Callable[[DesignSpec, Combo, _Evaluator, int], None]] = {
+    "cmaes": _run_cmaes, "de": _run_de, "nelder-mead": _run_nelder_mead, "nsga2": _run_nsga2,
+}  # fmt: skip
+
+
+# --------------------------------------------------------------------------------------------
+# Result
+# --------------------------------------------------------------------------------------------
+@dataclass
+class DesignResult:
+    """What a design found (also written as ``design.json``)."""
+
+    spec: DesignSpec
+    best: dict[str, Any]
+    best_objective: float
+    feasible: bool
+    constraints: list[dict[str, Any]]
+    evaluations: int
+    simulations: int
+    runs: int
+    wall_s: float
+    history: list[dict[str, Any]]
+    baseline: dict[str, Any]
+    best_record: Record | None
+    records: list[Record] = field(repr=False, default_factory=list)
+    pareto: list[dict[str, Any]] = field(default_factory=list)
+    out: Path | None = None
+    message: str = ""
+    runner: str = ""
+    sim_wall_s: float = 0.0
+
+    @property
+    def best_scenario(self) -> Scenario:
+        """The base with the optimum applied (what ``best.toml`` holds), validated."""
+        if self.best_record is None:
+            raise ValueError("no candidate was evaluated")
+        combo = self.spec.combos()[self.best_record.combo]
+        return Scenario.from_dict(combo.scenario_dict(self.best_record.values))
+
+    def to_json(self) -> dict[str, Any]:
+        obj = self.best_objective
+        return {
+            "deploydyn_version": __version__,
+            "design_file": self.spec.path,
+            "design_sha256": self.spec.sha256,
+            "method": self.spec.method,
+            "seed": self.spec.seed,
+            "budget": self.spec.budget,
+            "objective": [t.text for t in self.spec.objectives],
+            "feasible": self.feasible,
+            "message": self.message,
+            "best": self.best,
+            "best_objective": obj if math.isfinite(obj) else None,
+            "best_objectives": _nan_none(self.best_record.objectives) if self.best_record else None,
+            "constraints": self.constraints,
+            "baseline": self.baseline,
+            "evaluations": self.evaluations,
+            "simulations": self.simulations,
+            "runs": self.runs,
+            "wall_s": self.wall_s,
+            "simulate_wall_s": self.sim_wall_s,
+            "runner": self.runner,
+            "history": self.history,
+            "pareto": self.pareto,
+        }
+
+
+def _pareto(records: Sequence[Record]) -> list[Record]:
+    ok = [r for r in records if r.feasible]
+    if not ok:
+        return []
+    F = np.array([r.objectives for r in ok])
+    keep = []
+    for i in range(len(ok)):
+        dom = np.all(F <= F[i], axis=1) & np.any(F < F[i], axis=1)
+        if not dom.any():
+            keep.append(i)
+    # one point per distinct objective vector, sorted by the first objective
+    seen, out = set(), []
+    for i in sorted(keep, key=lambda i: tuple(F[i])):
+        t = tuple(F[i])
+        if t not in seen:
+            seen.add(t)
+            out.append(ok[i])
+    return out
+
+
+def _best(records: Sequence[Record]) -> Record | None:
+    best = None
+    for r in records:
+        if best is None:
+            best = r
+            continue
+        if r.feasible and (not best.feasible or r.objective < best.objective) or not r.feasible and not best.feasible and r.status != "failed" and (
+            best.status == "failed" or r.violation < best.violation
+        ):
+            best = r
+    return best
+
+
+def _constraint_report(spec: DesignSpec, r: Record | None) -> list[dict[str, Any]]:
+    out = []
+    for j, c in enumerate(spec.constraints):
+        v = r.constraints[j] if r is not None and j < len(r.constraints) else math.nan
+        out.append({"quantity": c.term.text, "max": c.max, "min": c.min, "value": v if math.isfinite(v) else None,
+                    "satisfied": bool(math.isfinite(v) and c.violation(v) == 0.0)})
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# design()
+# --------------------------------------------------------------------------------------------
+def _check_metrics(spec: DesignSpec, summary: Mapping[str, Any]) -> None:
+    """Every metric name of the objective and constraints is a numeric field of a summary."""
+    from .._util import suggest
+
+    fields: list[str] = []
+
+    def walk(v: Any, p: str) -> None:
+        if isinstance(v, Mapping):
+            for k, x in v.items():
+                walk(x, f"{p}.{k}" if p else str(k))
+        elif isinstance(v, list) and v and all(isinstance(x, (int, float)) for x in v):
+            fields.extend(f"{p}[{i}]" for i in range(len(v)))
+        elif isinstance(v, (int, float)) or v is None:
+            fields.append(p)
+
+    walk({k: v for k, v in summary.items() if k not in ("scenario", "columns", "index")}, "")
+    for where, terms in (("objective.minimize", spec.objectives), ("constraints", [c.term for c in spec.constraints])):
+        for t in terms:
+            for name in t.metrics:
+                try:
+                    _metric(summary, name)
+                except KeyError:
+                    hint = ""
+                    if name == "final_attitude_error_deg" and spec.target_krylov_deg is None:
+                        hint = " (set [objective] target_krylov_deg to get it)"
+                    raise ConfigError(
+                        where,
+                        message=f"{where}: {t.text!r}: {name!r} is neither a metric nor a scenario key{hint}"
+                        f"{suggest(name, fields)}; allowed: numeric summary.json fields (e.g. max_omega_rad_s, "
+                        "final.krylov_deg[1], bodies.NAME.peak_rate) or keys of the base scenario",
+                    ) from None
+
+
+def _progress_printer(ev: _Evaluator, spec: DesignSpec, t0: float, quiet: bool) -> Callable[..., None]:
+    state = {"last": 0.0}
+
+    def show(final: bool = False) -> None:
+        if quiet:
+            return
+        now = time.perf_counter()
+        if not final and now - state["last"] < 1.0:
+            return
+        state["last"] = now
+        b = _best(ev.records)
+        best = "none yet"
+        if b is not None:
+            tag = "" if b.feasible else f" (infeasible, violation {b.violation:.3g})" if b.status != "failed" else " (failed)"
+            best = f"{b.objective:.6g}{tag}"
+        el = now - t0
+        frac = ev.asked / spec.budget if spec.budget else 1.0
+        eta = f", ETA {el * (1 - frac) / frac:.0f} s" if 0 < frac < 1 else ""
+        print(f"design: {ev.asked}/{spec.budget} evaluations, best {best}, {el:.1f} s{eta}", flush=True)
+
+    return show
+
+
+def design(
+    spec: DesignSpec | str | os.PathLike[str] | Mapping[str, Any],
+    out: str | os.PathLike[str] | None = None,
+    *,
+    restart: bool = False,
+    threads: int | None = None,
+    dask_local: int | None = None,
+    scheduler: str | None = None,
+    stop: threading.Event | None = None,
+    quiet: bool = True,
+    compare: bool = True,
+    figures: bool = True,
+) -> DesignResult:
+    """Run a design file (a path, a dict of its content, or a :class:`DesignSpec`).
+
+    With ``out`` the ledger, ``design.json``, ``best.toml``, ``convergence.png`` and
+    ``compare/`` (``pareto.csv``, ``pareto.png`` and ``pareto/`` for a list objective) are
+    written there; without it the ledger is kept in memory. Invalid input raises
+    :class:`ConfigError` before anything runs; ``stop`` set between batches raises
+    :class:`DesignInterrupted` (the ledger keeps every finished batch).
+    """
+    t0 = time.perf_counter()
+    if isinstance(spec, DesignSpec):
+        sp = spec
+    elif isinstance(spec, Mapping):
+        sp = DesignSpec.from_dict(spec)
+    else:
+        sp = DesignSpec.from_file(spec)
+    outdir = Path(out) if out is not None else None
+    if outdir is not None and outdir.exists() and not outdir.is_dir():
+        raise ConfigError(str(outdir), message=f"--out {outdir}: is not a directory")
+    ledger = Ledger(outdir / LEDGER_NAME if outdir is not None else Path(":memory:"), sp.sha256, restart)
+    runner: Any = None
+    try:
+        runner = _LocalRunner(threads) if dask_local is None and scheduler is None else _DaskRunner(dask_local, scheduler)
+        if not quiet:
+            print(f"design: {sp.path or 'design'} -> {outdir or '(in memory)'}")
+            for line in sp.describe():
+                print(line)
+            print(f"  runs on {runner.label}; {len(ledger)} evaluations already in the ledger", flush=True)
+        ev = _Evaluator(sp, runner, ledger, stop, lambda: None)
+        show = _progress_printer(ev, sp, t0, quiet)
+        ev.on_batch = show
+        # the baseline: the base scenario itself, run once to check the metric names (its
+        # summary is kept in the ledger), then evaluated like a candidate (not in the budget)
+        s = ledger.meta_json("baseline_summary")
+        if s is None:
+            s = runner.run([sp.base])[0]
+            ledger.set_meta_json("baseline_summary", s)
+        if s.get("status") != "failed":
+            _check_metrics(sp, s)
+        base_combo = Combo(-1, {}, sp.base.to_dict(), (), ())
+        base_rec = ev.evaluate(base_combo, values_list=[{}], count=False)[0]
+        combos = sp.combos()
+        share = [sp.budget // len(combos) + (1 if i < sp.budget % len(combos) else 0) for i in range(len(combos))]
+        for combo, b in zip(combos, share, strict=True):
+            if b <= 0:
+                continue
+            try:
+                if not combo.dims:
+                    ev.evaluate(combo, [[]])
+                else:
+                    _METHODS[sp.method](sp, combo, ev, b)
+            except _Budget:
+                pass
+        show(True)
+        wall = time.perf_counter() - t0
+        res = _result(sp, ev, base_rec, wall, runner.label)
+    finally:
+        if runner is not None:
+            runner.close()
+        ledger.close()
+    if outdir is not None:
+        res.out = outdir
+        from .output import write_outputs
+
+        write_outputs(res, outdir, compare=compare, figures=figures)
+    return res
+
+
+def _result(sp: DesignSpec, ev: _Evaluator, base_rec: Record, wall: float, label: str) -> DesignResult:
+    recs = ev.records
+    b = _best(recs)
+    hist, best_so_far = [], math.inf
+    for i, r in enumerate(recs):
+        if r.feasible and r.objective < best_so_far:
+            best_so_far = r.objective
+        hist.append({"evaluation": i + 1, "objective": r.objective if r.feasible else None, "status": r.status,
+                     "best": best_so_far if math.isfinite(best_so_far) else None})
+    feasible = b is not None and b.feasible
+    if b is None:
+        msg = "no candidate was evaluated"
+    elif feasible:
+        msg = f"best objective {b.objective:.9g} after {len(recs)} evaluations"
+    else:
+        worst = [c for c in _constraint_report(sp, b) if not c["satisfied"]]
+        what = "; ".join(
+            f"{c['quantity']} = {c['value'] if c['value'] is not None else 'n/a'} "
+            f"(allowed {'<= ' + format(c['max'], 'g') if c['max'] is not None else ''}"
+            f"{' and ' if c['max'] is not None and c['min'] is not None else ''}"
+            f"{'>= ' + format(c['min'], 'g') if c['min'] is not None else ''})"
+            for c in worst
+        ) or (b.message or "every run failed")
+        msg = (f"infeasible: none of the {len(recs)} candidates satisfies the constraints; "
+               f"the least violating has {what}")
+    pareto = []
+    if sp.pareto:
+        for r in _pareto(recs):
+            pareto.append({"values": r.values, "objectives": r.objectives, "hash": r.hash, "combo": r.combo})
+    baseline = {
+        "values": {f.key: _safe_get(sp.base, f.key) for f in sp.free},
+        "objective": base_rec.objective if math.isfinite(base_rec.objective) else None,
+        "objectives": _nan_none(base_rec.objectives),
+        "status": base_rec.status,
+        "constraints": _constraint_report(sp, base_rec),
+    }
+    return DesignResult(
+        spec=sp, best=dict(b.values) if b else {}, best_objective=b.objective if b else math.nan, feasible=feasible,
+        constraints=_constraint_report(sp, b), evaluations=len(recs), simulations=ev.simulated, runs=ev.runs,
+        wall_s=wall, history=hist, baseline=baseline, best_record=b, records=list(recs), pareto=pareto,
+        message=msg, runner=label, sim_wall_s=ev.sim_wall,
+    )
+
+
+def _safe_get(sc: Scenario, key: str) -> Any:
+    try:
+        return sc.get(key)
+    except (KeyError, IndexError, TypeError, ConfigError):
+        return None
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit("use: python -m deploydyn.cli.design DESIGN.toml --out DIR")

@@ -1,0 +1,1100 @@
+"""One self-contained interactive HTML report of a run (``DIR/report.html``).
+
+    from deploydyn.plots import report
+    report.write_report(result, "out/paper/report.html", wall_s=1.9)
+
+The page works offline: plotly.js is embedded inline once, from the installed plotly wheel
+(``plotly.offline.get_plotlyjs()``, the bundle ``include_plotlyjs=True`` writes); there are no CDN
+links, fonts, MathJax or images to fetch. It holds the headline numbers (with the gravity-gradient
+torque also its peak, the Jacobi drift and the libration block), an animated 3D view of the
+spacecraft in the orbital frame O, interactive versions of the paper's figures 6–9, of the
+momentum error and (gravity gradient on) of the libration figure 10, the carried bodies and the
+run's warnings as a table, and the scenario as a table. A result without rows gives the page
+without the view and the figures, saying "no rows".
+
+Everything drawn is read from the run's own columns (no call back into the core): the system
+centre of mass C from ``rCx_m..rCz_m``, a ring's outer winding radius and ring radius from
+``<name>_rL_m``/``<name>_rk_m``, a boom's length, a panel's angle, a slide's distance from
+``<name>_<coordinate>``; the only formulas are those of drawing geometry.
+
+The 3D view has two scenes with equal axes, both in O axes (x along the velocity, y the orbit
+normal, z the zenith) and turning with the simulated attitude Λ (``p_O = R(Λ) p_B``):
+the whole spacecraft to scale with its origin at C (a 15 m ring dominates once deployed: that is
+the physics), and, with carried bodies, a close-up of the bus with its origin at the carrier
+centre of mass C1. The bus is drawn as the uniform box with the carrier's mass and principal
+moments of inertia. A ring body: its drum a cylinder along body y at ``drum_center_m`` with the
+current outer winding radius r_L, the ring a circle of the current radius r_k in the body x–z
+plane, centre ``(a_x − r_L + r_k, a_y, a_z)``, tangent to the drum. A boom: its drum (bare core
+radius) along ``drum_axis``, the boom a line from the root A = D + r_0 (d × a) along d with the
+current length, r_0 the bare core radius (the columns have no outer winding radius of a boom, so
+the root sits up to the wound thickness inside the real tape exit), the tip mass a marker. A hinged
+panel: the rectangle of ``size_m`` (width along the hinge axis, height along the stowed offset
+cm − hinge point) centred at its stowed centre of mass, turned about the hinge line by the current
+angle (a marker at the turned centre of mass without ``size_m``). A slide: a box of ``size_m``
+(length along the slide direction, the height both ways across) at cm + x(t) direction (a marker
+without ``size_m``). A table body: a marker at its tabulated first moment over its mass, S(t)/m,
+read from its CSV (noted under the view when the file cannot be read). The frames spread over the
+whole run; the view opens at the first frame at/after every body's end of deployment.
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime as _dt
+import html
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..results import Result
+
+__all__ = ["REPORT_NAME", "N_FRAMES", "write_report", "report_html", "spacecraft_geometry", "scenario_bodies"]
+
+#: File name of the report in a result directory.
+REPORT_NAME = "report.html"
+#: Number of animation frames of the 3D view (spread evenly over the run).
+N_FRAMES = 121
+#: Points per time-series trace at most (longer series are decimated).
+MAX_POINTS = 1500
+#: The element ids the browser test relies on.
+VIEW3D_ID = "view3d"
+
+_AXIS_COLORS = ("#d62728", "#2ca02c", "#1f77b4")  # body x, y, z
+_BUS_COLOR = "#5b6b7c"
+_DRUM_COLOR = "#9c7a1c"
+#: Colours of the carried bodies, in scenario order (the first ring keeps the 0.1 orange).
+_BODY_COLORS = ("#ff7f0e", "#9467bd", "#17becf", "#e377c2", "#8c564b", "#bcbd22", "#1f77b4", "#d62728")
+_SERIES_COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#17becf", "#e377c2", "#8c564b")
+_PLOT_CONFIG = {"displaylogo": False, "responsive": True}
+
+
+# --------------------------------------------------------------------------------------------
+# Helpers
+# --------------------------------------------------------------------------------------------
+def _scenario_dict(result: Result) -> dict[str, Any]:
+    return result.scenario.to_dict() if result.scenario is not None else {}
+
+
+def _rigid(result: Result) -> bool:
+    """True when the run carries no body (fixed geometry)."""
+    return not scenario_bodies(_scenario_dict(result))
+
+
+def _antenna_ring(result: Result) -> bool:
+    """True when the run has the ring named ``antenna`` (the 0.1 s, ψ, r_k columns describe it)."""
+    return any(b.get("name") == "antenna" and b.get("kind") == "ring" for b in scenario_bodies(_scenario_dict(result)))
+
+
+def _gravity_gradient(result: Result) -> bool:
+    """True when the gravity-gradient torque is on and the zenith angle was written."""
+    torque = _scenario_dict(result).get("torque") or {}
+    return bool(torque.get("gravity_gradient")) and "zenith_angle_deg" in result
+
+
+#: Gravitational parameter of the Earth [m^3/s^2] and its equatorial radius [m] (orbital rate of the time axis).
+_MU_EARTH = 3.986004418e14
+_R_EARTH = 6378137.0
+
+
+def orbit_rate(result: Result) -> float | None:
+    """ω_o of the circular orbit [rad/s], or None without an orbit altitude."""
+    alt = (_scenario_dict(result).get("orbit") or {}).get("altitude_m")
+    if not isinstance(alt, (int, float)):
+        return None
+    return math.sqrt(_MU_EARTH / (_R_EARTH + float(alt)) ** 3)
+
+
+def _num(x: Any, spec: str = ".6g") -> str:
+    if isinstance(x, bool) or x is None:
+        return "–" if x is None else str(x)
+    if isinstance(x, (int, float, np.floating, np.integer)):
+        v = float(x)
+        if not math.isfinite(v):
+            return "–"
+        return format(v, spec)
+    return html.escape(str(x))
+
+
+def _decimation(n: int, max_points: int = MAX_POINTS) -> np.ndarray:
+    """Indices of at most ``max_points`` evenly strided rows, the last row always included."""
+    if n <= max_points:
+        return np.arange(n)
+    step = math.ceil(n / max_points)
+    idx = np.arange(0, n, step)
+    if idx[-1] != n - 1:
+        idx = np.append(idx, n - 1)
+    return idx
+
+
+def _envelope(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """Decimate an error series keeping its peaks: the maximum of each bin, at its own time."""
+    n = len(y)
+    if n <= max_points:
+        return t, y
+    step = math.ceil(n / max_points)
+    nb = math.ceil(n / step)
+    pad = nb * step - n
+    yy = np.concatenate([y, np.full(pad, -np.inf)]).reshape(nb, step)
+    arg = np.argmax(np.where(np.isnan(yy), -np.inf, yy), axis=1) + np.arange(nb) * step
+    arg = np.minimum(arg, n - 1)
+    return t[arg], y[arg]
+
+
+def _bus_box_dims(sc: Mapping[str, Any]) -> np.ndarray:
+    """Edge lengths (x, y, z) of the uniform box with the carrier's mass and principal moments."""
+    craft = sc.get("spacecraft") or {}
+    m = float(craft.get("mass_kg") or 1.0)
+    inertia = np.asarray(craft.get("inertia_kgm2") or [1.0, 1.0, 1.0], dtype=float)
+    j = np.diag(inertia) if inertia.shape == (3, 3) else inertia  # a full tensor: its diagonal
+    jx, jy, jz = (float(v) for v in j)
+    sq = 6.0 / m * np.array([jy + jz - jx, jx + jz - jy, jx + jy - jz])
+    dims = np.sqrt(np.clip(sq, 0.0, None))
+    floor = 0.15 * float(dims.max() or 1.0)
+    return np.maximum(dims, floor)
+
+
+def _box_mesh(dims: np.ndarray) -> tuple[np.ndarray, tuple[list[int], list[int], list[int]]]:
+    hx, hy, hz = 0.5 * dims
+    v = np.array(
+        [[sx * hx, sy * hy, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float
+    )
+    # vertex index = 4*ix + 2*iy + iz
+    faces = [
+        (0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5),  # x = -, x = +
+        (0, 4, 5), (0, 5, 1), (2, 3, 7), (2, 7, 6),  # y = -, y = +
+        (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3),  # z = -, z = +
+    ]  # fmt: skip
+    i, j, k = (list(c) for c in zip(*faces, strict=True))
+    return v, (i, j, k)
+
+
+_DRUM_N = 28
+
+
+def _drum_mesh_faces() -> tuple[list[int], list[int], list[int]]:
+    n = _DRUM_N
+    i: list[int] = []
+    j: list[int] = []
+    k: list[int] = []
+    for a in range(n):
+        b = (a + 1) % n
+        # side: ring 0 (y-) vertices 0..n-1, ring 1 (y+) n..2n-1
+        i += [a, b]
+        j += [b, n + b]
+        k += [n + a, n + a]
+        # caps: centres 2n (y-) and 2n+1 (y+)
+        i += [2 * n, 2 * n + 1]
+        j += [b, n + a]
+        k += [a, n + b]
+    return i, j, k
+
+
+def _drum_vertices(center: np.ndarray, radius: float, width: float) -> np.ndarray:
+    th = np.linspace(0.0, 2.0 * np.pi, _DRUM_N, endpoint=False)
+    ring = np.stack([radius * np.cos(th), np.zeros_like(th), radius * np.sin(th)], axis=1)
+    lo = ring + center + [0.0, -0.5 * width, 0.0]
+    hi = ring + center + [0.0, 0.5 * width, 0.0]
+    caps = np.array([center + [0.0, -0.5 * width, 0.0], center + [0.0, 0.5 * width, 0.0]])
+    return np.concatenate([lo, hi, caps])
+
+
+_RING_N = 121
+
+
+def _ring_points(center: np.ndarray, radius: float) -> np.ndarray:
+    th = np.linspace(0.0, 2.0 * np.pi, _RING_N)
+    return np.stack(
+        [center[0] + radius * np.cos(th), np.full_like(th, center[1]), center[2] + radius * np.sin(th)], axis=1
+    )
+
+
+def _axes_lines(length: float) -> list[np.ndarray]:
+    return [np.array([[0.0, 0.0, 0.0], length * e]) for e in np.eye(3)]
+
+
+def _frame_rows(n: int, n_frames: int = N_FRAMES) -> np.ndarray:
+    if n == 0:
+        return np.zeros(0, dtype=int)
+    return np.unique(np.round(np.linspace(0, n - 1, min(n, n_frames))).astype(int))
+
+
+# --------------------------------------------------------------------------------------------
+# Carried bodies: the resolved list and the drawing geometry of each (read from the columns)
+# --------------------------------------------------------------------------------------------
+def scenario_bodies(sc: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """The carried bodies of a resolved scenario dict, the ``[antenna]`` shorthand included as
+    the ring body named ``antenna`` (its columns are ``antenna_*``)."""
+    bodies = [dict(b) for b in (sc.get("bodies") or []) if isinstance(b, Mapping)]
+    ant = sc.get("antenna")
+    if isinstance(ant, Mapping) and not any(b.get("name") == "antenna" for b in bodies):
+        bodies.insert(0, {"name": "antenna", "kind": "ring", **ant})
+    return bodies
+
+
+def _unit(v: Any, default: Sequence[float]) -> np.ndarray:
+    a = np.asarray(v if v is not None else default, dtype=float)
+    n = float(np.linalg.norm(a))
+    return a / n if n > 0 else np.asarray(default, dtype=float)
+
+
+def _perpendicular(e: np.ndarray) -> np.ndarray:
+    """A unit vector perpendicular to the unit vector e."""
+    trial = np.eye(3)[int(np.argmin(np.abs(e)))]
+    p = trial - np.dot(trial, e) * e
+    return p / np.linalg.norm(p)
+
+
+def _rodrigues(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Rotation matrices (n, 3, 3) about the unit ``axis`` by ``angle`` (n,) [rad]."""
+    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    c = np.cos(angle)[:, None, None]
+    s = np.sin(angle)[:, None, None]
+    return c * np.eye(3) + s * k + (1.0 - c) * np.outer(axis, axis)
+
+
+def _drum_vertices_axis(center: np.ndarray, axis: np.ndarray, radius: float, width: float) -> np.ndarray:
+    """Vertices of a drum of the given axis (same layout as :func:`_drum_vertices`)."""
+    u = _perpendicular(axis)
+    w = np.cross(axis, u)
+    th = np.linspace(0.0, 2.0 * np.pi, _DRUM_N, endpoint=False)
+    ring = radius * (np.cos(th)[:, None] * u + np.sin(th)[:, None] * w)
+    half = 0.5 * width * axis
+    caps = np.array([center - half, center + half])
+    return np.concatenate([ring + center - half, ring + center + half, caps])
+
+
+def _box_vertices(center: np.ndarray, frame: np.ndarray, dims: np.ndarray) -> np.ndarray:
+    """The 8 vertices of a box (layout of :func:`_box_mesh`) with edges ``dims`` along the rows of ``frame``."""
+    v, _ = _box_mesh(np.asarray(dims, dtype=float))
+    return center + v @ frame
+
+
+def _table_first_moment(body: Mapping[str, Any], t: np.ndarray) -> np.ndarray | None:
+    """S(t)/m of a table body (its centre of mass about C1, B axes) from its CSV, or None when the
+    file cannot be read. The rows are interpolated linearly and held outside the table."""
+    path = body.get("file")
+    mass = body.get("mass_kg")
+    if not path or not mass:
+        return None
+    try:
+        with open(os.fspath(path), encoding="utf-8") as fh:
+            lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
+        header = [h.strip() for h in lines[0].split(",")]
+        cols = [header.index(c) for c in ("t_s", "Sx_kgm", "Sy_kgm", "Sz_kgm")]
+        data = np.array([[float(x) for x in ln.split(",")] for ln in lines[1:]], dtype=float)
+        if data.ndim != 2 or len(data) == 0:
+            return None
+    except (OSError, ValueError, IndexError):
+        return None
+    tt = data[:, cols[0]]
+    return np.stack([np.interp(t, tt, data[:, c]) for c in cols[1:]], axis=1) / float(mass)
+
+
+def _part(
+    name: str, kind: str, pts: np.ndarray, style: dict[str, Any], *, body: str, near: bool, faces: Any = None
+) -> dict[str, Any]:
+    """One drawn element: ``pts`` (n_frames, m, 3) in B about C1; ``kind`` "mesh3d", "lines" or
+    "markers"; ``near``: part of the close-up of the bus."""
+    return {"name": name, "kind": kind, "pts": pts, "style": style, "body": body, "near": near, "faces": faces}
+
+
+def _body_parts(
+    body: Mapping[str, Any], result: Result, rows: np.ndarray, t: np.ndarray, color: str
+) -> tuple[list[dict[str, Any]], str | None]:
+    """The drawn parts of one carried body at the frames, and a note when it is not drawn (fully)."""
+    name = str(body.get("name", "?"))
+    kind = str(body.get("kind", "?"))
+    n = len(rows)
+
+    def col(suffix: str) -> np.ndarray | None:
+        c = f"{name}_{suffix}"
+        return np.asarray(result[c], dtype=float)[rows] if c in result else None
+
+    parts: list[dict[str, Any]] = []
+    label = html.escape(name)
+    if kind == "ring":
+        r_l, r_k = col("rL_m"), col("rk_m")
+        if r_l is None or r_k is None:
+            return [], f"{label}: no {label}_rL_m / {label}_rk_m columns, not drawn"
+        d = np.asarray(body["drum_center_m"], dtype=float)
+        width = float(body.get("tape_width_m") or 0.05)
+        drum = np.stack([_drum_vertices(d, float(r_l[k]), width) for k in range(n)])
+        ring = np.stack(
+            [_ring_points(np.array([d[0] - r_l[k] + r_k[k], d[1], d[2]]), float(r_k[k])) for k in range(n)]
+        )
+        parts.append(_part(f"{label} drum (tape still wound)", "mesh3d", drum, {"color": _DRUM_COLOR},
+                           body=name, near=True, faces=_drum_mesh_faces()))  # fmt: skip
+        parts.append(_part(f"{label} ring (deployed tape)", "lines", ring, {"color": color, "width": 5},
+                           body=name, near=False))  # fmt: skip
+        return parts, None
+    if kind == "boom":
+        length = col("length_m")
+        if length is None:
+            return [], f"{label}: no {label}_length_m column, not drawn"
+        d_c = np.asarray(body["drum_center_m"], dtype=float)
+        a = _unit(body.get("drum_axis"), (0.0, 1.0, 0.0))
+        dvec = _unit(body.get("boom_direction"), (0.0, 0.0, 1.0))
+        r0 = float(body.get("drum_core_radius_m") or 0.0)
+        root = d_c + r0 * np.cross(dvec, a)  # the bare core radius: there is no r_L column of a boom
+        width = float(body.get("tape_width_m") or 0.05)
+        drum = np.repeat(_drum_vertices_axis(d_c, a, max(r0, 1e-3), width)[None], n, axis=0)
+        line = np.stack([np.broadcast_to(root, (n, 3)), root + length[:, None] * dvec], axis=1)
+        parts.append(_part(f"{label} drum", "mesh3d", drum, {"color": _DRUM_COLOR}, body=name, near=True,
+                           faces=_drum_mesh_faces()))  # fmt: skip
+        parts.append(_part(f"{label} (boom)", "lines", line, {"color": color, "width": 7}, body=name, near=False))
+        if float(body.get("tip_mass_kg") or 0.0) > 0.0:
+            parts.append(_part(f"{label} tip mass", "markers", line[:, 1:2, :], {"color": color, "size": 7},
+                               body=name, near=False))  # fmt: skip
+        return parts, None
+    if kind == "hinge":
+        angle = col("angle_deg")
+        if angle is None:
+            return [], f"{label}: no {label}_angle_deg column, not drawn"
+        h = _unit(body.get("hinge_axis"), (0.0, 1.0, 0.0))
+        hp = np.asarray(body["hinge_point_m"], dtype=float)
+        cm = np.asarray(body["cm_m"], dtype=float)
+        rot = _rodrigues(h, np.radians(angle))
+        size = body.get("size_m")
+        if size:
+            u = cm - hp
+            u = u - np.dot(u, h) * h
+            un = float(np.linalg.norm(u))
+            u = u / un if un > 1e-12 else _perpendicular(h)
+            w, hh = (float(x) for x in size)
+            corners = np.array([cm + sw * 0.5 * w * h + sh * 0.5 * hh * u for sw, sh in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
+            pts = hp + np.einsum("nij,mj->nmi", rot, corners - hp)
+            parts.append(_part(f"{label} (hinged panel)", "mesh3d", pts, {"color": color, "opacity": 0.9},
+                               body=name, near=True, faces=([0, 0], [1, 2], [2, 3])))  # fmt: skip
+            outline = pts[:, [0, 1, 2, 3, 0], :]
+            parts.append(_part(f"{label} outline", "lines", outline, {"color": "#333333", "width": 2, "same_legend": True},
+                               body=name, near=True))  # fmt: skip
+            return parts, None
+        pts = hp + np.einsum("nij,j->ni", rot, cm - hp)[:, None, :]
+        parts.append(_part(f"{label} (hinged panel, centre of mass)", "markers", pts, {"color": color, "size": 8},
+                           body=name, near=True))  # fmt: skip
+        return parts, None
+    if kind == "slide":
+        cm = np.asarray(body["cm_m"], dtype=float)
+        e = _unit(body.get("direction"), (1.0, 0.0, 0.0))
+        x = col("distance_m")
+        if x is None:
+            prog = col("progress")
+            if prog is None:
+                return [], f"{label}: no {label}_distance_m column, not drawn"
+            x = prog * float(body.get("distance_m") or 0.0)
+        centre = cm + x[:, None] * e
+        size = body.get("size_m")
+        if size:
+            w, hh = (float(v) for v in size)
+            p = _perpendicular(e)
+            frame = np.stack([e, p, np.cross(e, p)])
+            dims = np.array([w, hh, hh])
+            pts = np.stack([_box_vertices(centre[k], frame, dims) for k in range(n)])
+            _, faces = _box_mesh(dims)
+            parts.append(_part(f"{label} (slide)", "mesh3d", pts, {"color": color, "opacity": 0.9, "flatshading": True},
+                               body=name, near=True, faces=faces))  # fmt: skip
+        else:
+            parts.append(_part(f"{label} (slide, centre of mass)", "markers", centre[:, None, :],
+                               {"color": color, "size": 8}, body=name, near=True))  # fmt: skip
+        return parts, None
+    if kind == "table":
+        c = _table_first_moment(body, t)
+        if c is None:
+            return [], f"{label}: table body, its file could not be read: not drawn"
+        parts.append(_part(f"{label} (table body, centre of mass S/m)", "markers", c[:, None, :],
+                           {"color": color, "size": 7, "symbol": "diamond"}, body=name, near=False))  # fmt: skip
+        return parts, None
+    return [], f"{label}: kind {html.escape(kind)} is not drawn"
+
+
+def _open_frame(result: Result, t: np.ndarray) -> int:
+    """The frame the view opens at: the first at/after every body's end of deployment (the last
+    frame when the run stopped before; the first for a rigid body)."""
+    if len(t) == 0:
+        return 0
+    bodies = result.summary.get("bodies") or {}
+    raw = [b.get("end_s") for b in bodies.values() if isinstance(b, Mapping)]
+    ends = [float(e) for e in raw if isinstance(e, (int, float)) and math.isfinite(float(e))]
+    if not ends:
+        return 0
+    later = np.nonzero(t >= max(ends) - 1e-9)[0]
+    return int(later[0]) if len(later) else len(t) - 1
+
+
+def spacecraft_geometry(result: Result, n_frames: int = N_FRAMES) -> dict[str, Any]:
+    """Body-frame geometry and attitude at the animation frames, read from the result's columns
+    (no call into the core).
+
+    Returns a dict with ``rows`` (result row of each frame), ``t``, ``R`` (n, 3, 3) = R(Λ),
+    ``box_dims``, ``r_c`` (n, 3) system centre of mass in B about C1 (the ``rCx_m..rCz_m``
+    columns; zero when absent), ``parts`` (the drawn elements of the carried bodies, points in B
+    about C1, see :func:`_part`), ``notes`` (bodies not drawn, and why), ``open`` (index of the
+    frame the view opens at), ``name`` (the spacecraft's) and ``antenna`` (bool) with, for the
+    ring named ``antenna``, ``drum_center``, ``tape_width``, ``r_L`` and ``r_k`` (n,) [m].
+    """
+    from ..results import dcm_from_quat
+
+    sc = _scenario_dict(result)
+    rows = _frame_rows(len(result), n_frames)
+    t = np.asarray(result.t, dtype=float)[rows]
+    lam = np.stack([np.asarray(result[c])[rows] for c in ("q0", "q1", "q2", "q3")], axis=1)
+    lam = lam / np.linalg.norm(lam, axis=1, keepdims=True)
+    if all(c in result for c in ("rCx_m", "rCy_m", "rCz_m")):
+        r_c = np.stack([np.asarray(result[c], dtype=float)[rows] for c in ("rCx_m", "rCy_m", "rCz_m")], axis=1)
+    else:
+        r_c = np.zeros((len(rows), 3))
+    geo: dict[str, Any] = {
+        "rows": rows,
+        "t": t,
+        "R": dcm_from_quat(lam),
+        "box_dims": _bus_box_dims(sc),
+        "r_c": r_c,
+        "antenna": False,
+        "parts": [],
+        "notes": [],
+        "open": _open_frame(result, t),
+        "name": str((sc.get("spacecraft") or {}).get("name") or ""),
+    }
+    for i, body in enumerate(scenario_bodies(sc)):
+        parts, note = _body_parts(body, result, rows, t, _BODY_COLORS[i % len(_BODY_COLORS)])
+        geo["parts"] += parts
+        if note:
+            geo["notes"].append(note)
+        if body.get("name") == "antenna" and body.get("kind") == "ring" and parts:
+            geo.update(
+                antenna=True,
+                drum_center=np.asarray(body["drum_center_m"], dtype=float),
+                tape_width=float(body["tape_width_m"]),
+                r_L=np.asarray(result["antenna_rL_m"], dtype=float)[rows],
+                r_k=np.asarray(result["antenna_rk_m"], dtype=float)[rows],
+            )
+    return geo
+
+
+# --------------------------------------------------------------------------------------------
+# 3D view
+# --------------------------------------------------------------------------------------------
+def _b64(a: np.ndarray, dtype: str = "f4") -> dict[str, str]:
+    """A plotly.js typed-array spec (``{"dtype", "bdata"}``, little-endian): compact and exact
+    to the chosen precision (float32 is ample for drawing metres)."""
+    arr = np.ascontiguousarray(np.asarray(a, dtype=np.dtype(dtype).newbyteorder("<")))
+    return {"dtype": dtype, "bdata": base64.b64encode(arr.tobytes()).decode("ascii")}
+
+
+def _xyz(r: np.ndarray, pts: np.ndarray, origin: np.ndarray | None = None) -> dict[str, Any]:
+    p = (pts if origin is None else pts - origin) @ r.T
+    return {"x": _b64(p[:, 0]), "y": _b64(p[:, 1]), "z": _b64(p[:, 2])}
+
+
+def _view3d(result: Result, geo: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The animated 3D figure as a plotly figure dict (built directly: fast and compact);
+    ``geo``: the :func:`spacecraft_geometry` of ``result`` when the caller has it."""
+    if geo is None:
+        geo = spacecraft_geometry(result)
+    rows = geo["rows"]
+    n = len(rows)
+    dims = geo["box_dims"]
+    box_v, box_f = _box_mesh(dims)
+    bus_half = float(np.linalg.norm(dims) / 2)
+    parts = geo["parts"]
+    two_scenes = bool(parts)
+
+    # scene sizes: whole spacecraft (origin C) and close-up (origin C1)
+    if parts:
+        rc = geo["r_c"]
+        far = max(float(np.linalg.norm(p["pts"] - rc[:, None, :], axis=2).max()) for p in parts)
+        full_half = 1.08 * max(far, bus_half + float(np.linalg.norm(rc, axis=1).max()), 1.0)
+        near = [float(np.linalg.norm(p["pts"], axis=2).max()) for p in parts if p["near"]]
+        close_half = 1.15 * max([bus_half, *near]) + 0.1
+    else:
+        full_half = 1.9 * bus_half
+        close_half = full_half
+    full_axis = max(0.25 * full_half, 1.5 * bus_half)
+    close_axis = 0.8 * close_half
+
+    def traces_at(k: int, scene: str, origin: np.ndarray | None, axis_len: float, first: bool) -> list[dict[str, Any]]:
+        """The traces of frame k in one scene; ``first``: with the constant attributes too."""
+        r = geo["R"][k]
+        out: list[dict[str, Any]] = []
+        legend = first and scene == "scene"
+
+        def add(kind: str, pts: np.ndarray, style: dict[str, Any]) -> None:
+            t: dict[str, Any] = {"type": kind, **_xyz(r, pts, origin)}
+            if first:
+                t.update(style, scene=scene, showlegend=legend, hoverinfo="name")
+            out.append(t)
+
+        add("mesh3d", box_v, {"i": box_f[0], "j": box_f[1], "k": box_f[2], "color": _BUS_COLOR,
+                              "flatshading": True, "name": "bus", "legendgroup": "bus"})
+        for axis, (pts, color, label) in enumerate(zip(_axes_lines(axis_len), _AXIS_COLORS, "xyz", strict=True)):
+            add("scatter3d", pts, {"mode": "lines+text", "text": ["", f"{label}<sub>B</sub>"],
+                                   "textfont": {"color": color, "size": 13}, "line": {"color": color, "width": 6},
+                                   "name": f"body {label} axis", "legendgroup": f"axis{axis}"})
+        group_no = -1
+        for p in parts:
+            st = p["style"]
+            same = bool(st.get("same_legend"))  # drawn with the part before it: one legend entry
+            group_no += 0 if same else 1
+            group = {"name": p["name"], "legendgroup": f"p{group_no}"}
+            if same and first:
+                group["showlegend"] = False
+            if p["kind"] == "mesh3d":
+                fi, fj, fk = p["faces"]
+                style = {"i": fi, "j": fj, "k": fk, "flatshading": True, **st, **group}
+            elif p["kind"] == "lines":
+                style = {"mode": "lines", "line": {"color": st["color"], "width": st["width"]}, **group}
+            else:
+                style = {"mode": "markers", "marker": {"color": st["color"], "size": st["size"],
+                                                       "symbol": st.get("symbol", "circle")}, **group}
+            add("mesh3d" if p["kind"] == "mesh3d" else "scatter3d", p["pts"][k], style)
+            if same and first:
+                out[-1]["showlegend"] = False
+        return out  # fmt: skip
+
+    def all_traces(k: int, first: bool) -> list[dict[str, Any]]:
+        full = traces_at(k, "scene", geo["r_c"][k], full_axis, first)
+        return full + traces_at(k, "scene2", None, close_axis, first) if two_scenes else full
+
+    k_open = int(geo["open"]) if n else 0
+    data = all_traces(k_open, True)
+    n_traces = len(data)
+    frames = [{"name": f"f{k}", "data": all_traces(k, False), "traces": list(range(n_traces))} for k in range(n)]
+
+    def scene_layout(half: float, domain_x: list[float]) -> dict[str, Any]:
+        ax = {"range": [-half, half], "autorange": False, "zeroline": False, "showspikes": False,
+              "backgroundcolor": "#f7f9fb", "showbackground": True, "gridcolor": "#dfe5ec"}  # fmt: skip
+        return {
+            "xaxis": {**ax, "title": {"text": "x<sub>O</sub> velocity [m]"}},
+            "yaxis": {**ax, "title": {"text": "y<sub>O</sub> orbit normal [m]"}},
+            "zaxis": {**ax, "title": {"text": "z<sub>O</sub> zenith [m]"}},
+            "aspectmode": "cube",
+            # looking mostly along -y_O (the orbit normal): the pitch motion turns in the picture plane
+            "camera": {"eye": {"x": 0.7, "y": -1.36, "z": 0.58}, "up": {"x": 0, "y": 0, "z": 1}},
+            "domain": {"x": domain_x, "y": [0.17, 0.93]},
+        }
+
+    anim = {"mode": "immediate", "frame": {"duration": 0, "redraw": True}, "transition": {"duration": 0}}
+    steps = [
+        {"method": "animate", "label": f"{geo['t'][k]:.1f}", "args": [[f"f{k}"], anim]} for k in range(len(rows))
+    ]
+    title_font = {"size": 13, "color": "#1d2733"}
+    craft = f"<b>{html.escape(geo['name'])}</b> · " if geo["name"] else ""
+    layout = {
+        "height": 700,
+        "margin": {"l": 0, "r": 0, "t": 10, "b": 0},
+        "paper_bgcolor": "#ffffff",
+        "font": {"family": "system-ui, DejaVu Sans, sans-serif", "color": "#2a3f5f"},
+        "scene": scene_layout(full_half, [0.0, 0.58] if two_scenes else [0.0, 1.0]),
+        "legend": {"orientation": "h", "x": 0.0, "y": 0.10, "yanchor": "bottom", "font": {"size": 12}},
+        "annotations": [
+            {"text": f"{craft}<b>whole spacecraft to scale</b> · origin C (system centre of mass)" if two_scenes
+             else f"{craft}<b>rigid body</b> (no carried body) · origin C", "x": 0.01, "y": 0.995,
+             "xanchor": "left", "yanchor": "top", "xref": "paper", "yref": "paper", "showarrow": False,
+             "font": title_font},
+        ] + ([
+            {"text": "<b>close-up of the bus</b> · origin C1", "x": 0.61, "y": 0.995, "xanchor": "left",
+             "yanchor": "top", "xref": "paper", "yref": "paper", "showarrow": False, "font": title_font},
+        ] if two_scenes else []),
+        "updatemenus": [
+            {
+                "type": "buttons", "direction": "left", "x": 0.0, "y": 0.0, "xanchor": "left", "yanchor": "bottom",
+                "pad": {"r": 8, "t": 0, "b": 6, "l": 6}, "showactive": False,
+                "buttons": [
+                    {"label": "▶ Play", "method": "animate",
+                     "args": [None, {"frame": {"duration": 80, "redraw": True}, "fromcurrent": True,
+                                     "transition": {"duration": 0}, "mode": "immediate"}]},
+                    {"label": "❚❚ Pause", "method": "animate",
+                     "args": [[None], {"frame": {"duration": 0, "redraw": False}, "mode": "immediate",
+                                       "transition": {"duration": 0}}]},
+                ],
+            }
+        ],
+        "sliders": [
+            {
+                "active": k_open, "x": 0.17, "len": 0.82, "y": 0.0, "yanchor": "bottom", "pad": {"t": 0, "b": 6},
+                "currentvalue": {"prefix": "t = ", "suffix": " s", "visible": True, "xanchor": "left"},
+                "transition": {"duration": 0}, "steps": steps,
+            }
+        ],
+    }  # fmt: skip
+    if two_scenes:
+        layout["scene2"] = scene_layout(close_half, [0.6, 1.0])
+    return {"data": data, "layout": layout, "frames": frames}
+
+
+# --------------------------------------------------------------------------------------------
+# Time-series figures
+# --------------------------------------------------------------------------------------------
+def _series_figure(
+    result: Result,
+    panels: Sequence[Sequence[tuple[str, Any]]],
+    ylabels: Sequence[str],
+    *,
+    log_panels: Sequence[int] = (),
+    height_per_panel: int = 230,
+) -> Any:
+    """Stacked panels sharing t; each panel a list of (trace name, values). A log panel drops
+    values <= 0 and is decimated by its bin maxima (the peaks of an error stay visible)."""
+    import plotly.graph_objects as go
+    from plotly.subplots import make_subplots
+
+    t = np.asarray(result.t, dtype=float)
+    idx = _decimation(len(t))
+    fig = make_subplots(rows=len(panels), cols=1, shared_xaxes=True, vertical_spacing=0.06)
+    for row, series in enumerate(panels, start=1):
+        log = row - 1 in log_panels
+        for s_i, (name, values) in enumerate(series):
+            y = np.asarray(values, dtype=float)
+            if log:
+                tx, yy = _envelope(t, np.where(y > 0, y, np.nan))
+            else:
+                tx, yy = t[idx], y[idx]
+            fig.add_trace(
+                go.Scatter(
+                    x=tx, y=yy, mode="lines", name=name, line={"color": _SERIES_COLORS[s_i % len(_SERIES_COLORS)], "width": 1.6},
+                    legendgroup=f"r{row}", showlegend=len(series) > 1,
+                ),
+                row=row, col=1,
+            )  # fmt: skip
+        if log:
+            fig.update_yaxes(title_text=ylabels[row - 1], row=row, col=1, type="log", exponentformat="power")
+        else:
+            fig.update_yaxes(title_text=ylabels[row - 1], row=row, col=1)
+    fig.update_xaxes(title_text="t [s]", row=len(panels), col=1)
+    fig.update_layout(
+        template="plotly_white",
+        height=60 + height_per_panel * len(panels),
+        margin={"l": 80, "r": 20, "t": 30, "b": 45},
+        # top left: clear of plotly's toolbar, which sits top right
+        legend={"orientation": "h", "y": 1.02, "yanchor": "bottom", "x": 0.0, "xanchor": "left"},
+        hovermode="x unified",
+    )
+    return fig
+
+
+def _figures(result: Result) -> list[tuple[str, str, Any]]:
+    """(div id, heading html, figure) of the paper's figures 6–9 and the momentum error."""
+    r = result
+    out: list[tuple[str, str, Any]] = []
+    bodies = scenario_bodies(_scenario_dict(r))
+    if bodies:
+        progress = [(html.escape(str(b["name"])), r[f"{b['name']}_progress"]) for b in bodies
+                    if f"{b['name']}_progress" in r]  # fmt: skip
+        panels: list[list[tuple[str, Any]]] = [progress] if progress else []
+        labels = ["progress [0–1]"] if progress else []
+        heading = "Figure 6 — deployment: progress of every carried body"
+        if _antenna_ring(r):
+            psi = r["antenna_psi_rad"] if "antenna_psi_rad" in r else r["psi_rad"]
+            rk = r["antenna_rk_m"] if "antenna_rk_m" in r else r["rk_m"]
+            panels += [[("s", r["s_m"])], [("ψ", psi)], [("r<sub>k</sub>", rk)]]
+            labels += ["s [m]", "ψ [rad]", "r<sub>k</sub> [m]"]
+            heading += "; ring <code>antenna</code>: tape length s, drum angle ψ, ring radius r<sub>k</sub>"
+        if panels:
+            fig6 = _series_figure(r, panels, labels, height_per_panel=190)
+            if progress:  # the progress panel always names its lines, even with one body
+                for tr in fig6.data:
+                    if tr.legendgroup == "r1":
+                        tr.showlegend = True
+            out.append(("fig6", heading, fig6))
+    fig7 = _series_figure(
+        r,
+        [[("Θ<sub>xx</sub>", r["Jxx_kgm2"]), ("Θ<sub>yy</sub>", r["Jyy_kgm2"]), ("Θ<sub>zz</sub>", r["Jzz_kgm2"])]],
+        ["Θ [kg m²] (log scale)"],
+        log_panels=(0,),
+        height_per_panel=360,
+    )
+    heading7 = "Figure 7 — diagonal of the inertia tensor Θ<sup>C</sup> about the system centre of mass C"
+    out.append(("fig7", heading7, fig7))
+    fig8 = _series_figure(
+        r,
+        [[("roll φ", r["roll_deg"]), ("pitch ϑ", r["pitch_deg"]), ("yaw", r["yaw_deg"])]],
+        ["angle [deg]"],
+        height_per_panel=360,
+    )
+    out.append(("fig8", "Figure 8 — Krylov angles of B relative to O (unwrapped)", fig8))
+    fig9 = _series_figure(
+        r,
+        [[("ω<sub>x</sub>", r["wx_rad_s"])], [("ω<sub>y</sub>", r["wy_rad_s"])], [("ω<sub>z</sub>", r["wz_rad_s"])]],
+        ["ω<sub>x</sub> [rad/s]", "ω<sub>y</sub> [rad/s]", "ω<sub>z</sub> [rad/s]"],
+        height_per_panel=170,
+    )
+    out.append(("fig9", "Figure 9 — absolute rate of B: angular velocity ω of B relative to N, in B axes", fig9))
+    kr = np.linalg.norm(np.stack([r["Krx_kgm2_s"], r["Kry_kgm2_s"], r["Krz_kgm2_s"]], axis=1), axis=1)
+    fig_k = _series_figure(
+        r,
+        [[("|ΔK<sub>N</sub>|", r["dKN_kgm2_s"])], [("|K<sub>r</sub>|", kr)]],
+        ["|K<sub>N</sub>(t) − K<sub>N</sub>(0) − ∫m<sub>N</sub>dt| [kg m²/s]", "|K<sub>r</sub>| [kg m²/s]"],
+        log_panels=(0,),
+        height_per_panel=220,
+    )
+    heading = (
+        "Momentum check — balance error |K<sub>N</sub>(t) − K<sub>N</sub>(0) − ∫m<sub>N</sub>dt| (log scale; the "
+        "drift of K<sub>N</sub> without torques) and |K<sub>r</sub>| of the moving parts"
+    )
+    out.append(("figK", heading, fig_k))
+    if _gravity_gradient(r):
+        out.append(("fig10", *_libration_figure(r)))
+    return out
+
+
+def _libration_figure(result: Result) -> tuple[str, Any]:
+    """Figure 10: zenith angle of ``output.zenith_axis`` against time in orbits, capture bands shaded."""
+    import plotly.graph_objects as go
+
+    sc = _scenario_dict(result)
+    out_cfg = sc.get("output") or {}
+    axis = html.escape(str(out_cfg.get("zenith_axis", "+z")))
+    cap = float(out_cfg.get("capture_deg") or 30.0)
+    w_o = orbit_rate(result)
+    t = np.asarray(result.t, dtype=float)
+    x = t * w_o / (2.0 * math.pi) if w_o else t
+    idx = _decimation(len(t))
+    fig = go.Figure(
+        go.Scatter(x=x[idx], y=np.asarray(result["zenith_angle_deg"], dtype=float)[idx], mode="lines",
+                   name=f"zenith angle of {axis}", line={"color": _SERIES_COLORS[0], "width": 1.4})
+    )  # fmt: skip
+    for lo, hi, what in ((0.0, cap, "captured (zenith)"), (180.0 - cap, 180.0, "inverted (nadir)")):
+        fig.add_hrect(y0=lo, y1=hi, fillcolor="#2ca02c", opacity=0.12, line_width=0,
+                      annotation_text=what, annotation_position="top left")  # fmt: skip
+    lib = result.summary.get("libration") or {}
+    state = lib.get("state")
+    fig.update_yaxes(title_text=f"zenith angle of {axis} [deg]", range=[0, 180], dtick=30)
+    fig.update_xaxes(title_text="t [orbits]" if w_o else "t [s]")
+    fig.update_layout(template="plotly_white", height=380, margin={"l": 80, "r": 20, "t": 30, "b": 45},
+                      showlegend=False, hovermode="x unified")  # fmt: skip
+    heading = (
+        f"Figure 10 — libration: zenith angle of body axis {axis}, capture band {_num(cap, 'g')}° shaded"
+        + (f"; last orbit: <b>{html.escape(str(state))}</b>" if state else "")
+    )
+    return heading, fig
+
+
+# --------------------------------------------------------------------------------------------
+# Tables
+# --------------------------------------------------------------------------------------------
+def _value_text(v: Any) -> str:
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_value_text(x) for x in v) + "]"
+    if isinstance(v, float):
+        return _num(v, ".10g")
+    return html.escape(str(v))
+
+
+def _scenario_table(result: Result) -> str:
+    sc = _scenario_dict(result)
+    if not sc:
+        return "<p>The result carries no scenario.</p>"
+    try:
+        from ..config import SCHEMA
+    except ImportError:  # pragma: no cover
+        SCHEMA = {}  # noqa: N806
+    rows = []
+    for table, body in sc.items():
+        if body is None:
+            note = "none: rigid body with fixed geometry" if table == "antenna" else "none"
+            rows.append(f'<tr class="tbl"><th colspan="4">[{html.escape(table)}] — {note}</th></tr>')
+            continue
+        rows.append(f'<tr class="tbl"><th colspan="4">[{html.escape(table)}]</th></tr>')
+        if not isinstance(body, Mapping):
+            rows.append(f"<tr><td></td><td>{_value_text(body)}</td><td></td><td></td></tr>")
+            continue
+        for key, value in body.items():
+            spec = SCHEMA.get(table, {}).get(key)
+            unit = html.escape(spec.unit) if spec is not None else ""
+            doc = html.escape(spec.doc) if spec is not None else ""
+            rows.append(
+                f"<tr><td><code>{html.escape(key)}</code></td><td class=num>{_value_text(value)}</td>"
+                f"<td>{unit}</td><td>{doc}</td></tr>"
+            )
+    return (
+        '<table class="scenario"><thead><tr><th>key</th><th>value</th><th>unit</th><th>meaning</th></tr></thead>'
+        "<tbody>" + "".join(rows) + "</tbody></table>"
+    )
+
+
+def headline_numbers(result: Result, wall_s: float | None = None) -> list[tuple[str, str]]:
+    """(label, html value) pairs of the headline table."""
+    s = result.summary
+    final = s.get("final") or {}
+    kry = final.get("krylov_deg") or [None] * 3
+    turn = s.get("turn_deg") or [None] * 3
+    q = final.get("q") or [None] * 4
+    w_final = final.get("omega_rad_s") or [None] * 3
+    kn0 = s.get("KN0_kgm2_s")
+    kn0_norm = float(np.linalg.norm(kn0)) if kn0 else None
+    if wall_s is None:
+        wall_s = s.get("wall_s")
+
+    def triple(v: Sequence[Any], spec: str) -> str:
+        return " &nbsp; ".join(f"{n}&nbsp;{_num(x, spec)}" for n, x in zip(("x", "y", "z"), v, strict=False))
+
+    wmax: list[float | None] = (
+        [float(np.max(np.abs(result[c]))) for c in ("wx_rad_s", "wy_rad_s", "wz_rad_s")]
+        if len(result)
+        else [None, None, None]
+    )
+    dkn = s.get("max_dKN_kgm2_s")
+    rel = f" ({_num(dkn / kn0_norm, '.2g')} of |K<sub>N</sub>(0)|)" if dkn is not None and kn0_norm else ""
+    sim = (_scenario_dict(result).get("simulation") or {})
+    method = str(s.get("method") or sim.get("method", "")).upper()
+    if sim.get("method") == "rk4":
+        method += f", h = {_num(sim.get('step_s'), 'g')} s"
+    elif sim:
+        method += f", rtol = {_num(sim.get('rtol'), 'g')}"
+    status = html.escape(str(s.get("status", "?")))
+    if s.get("message"):
+        status += f" — {html.escape(str(s['message']))}"
+    t_end = float(result.t[-1]) if len(result) else None
+    rows_text = f"{len(result)} output rows" if len(result) else "<b>no rows</b>"
+    items = [
+        ("status", status),
+        (
+            "integrator",
+            f"{html.escape(method)}; {s.get('steps', '–')} steps, {s.get('rhs_evals', '–')} RHS evaluations",
+        ),
+        ("simulated time", f"{_num(t_end, 'g')} s, {rows_text}"),
+        (
+            "final attitude (Krylov, deg)",
+            " &nbsp; ".join(f"{n}&nbsp;{_num(v, '.4f')}" for n, v in zip(("roll", "pitch", "yaw"), kry, strict=False)),
+        ),
+        ("final quaternion Λ (O→B)", " ".join(_num(x, ".6f") for x in q)),
+        ("turn about each axis (deg)", triple(turn, ".3f")),
+        ("max |ω| (rad/s)", f"{_num(s.get('max_omega_rad_s'), '.5g')} &nbsp; (components: {triple(wmax, '.4g')})"),
+        ("final ω (rad/s)", triple(w_final, ".3g")),
+        ("max dK<sub>N</sub> (kg m²/s)", f"{_num(dkn, '.3g')}{rel}"),
+        ("peak |K<sub>r</sub>| (kg m²/s)", _num(s.get("max_Kr_kgm2_s"), ".4g")),
+        (
+            "wall time",
+            f"engine {_num(s.get('engine_wall_s'), '.3g')} s"
+            + (f", whole run {_num(wall_s, '.3g')} s" if wall_s is not None else ""),
+        ),
+    ]
+    if "deployment_complete" in s and scenario_bodies(_scenario_dict(result)):
+        items.append(("deployment complete", "yes" if s["deployment_complete"] else "<b>no</b>"))
+    if s.get("max_gg_torque_nm") is not None:
+        items.append(("max |T<sub>g</sub>| gravity gradient (N m)", _num(s["max_gg_torque_nm"], ".4g")))
+    if s.get("jacobi_rel_drift") is not None:
+        items.append(("Jacobi integral, relative drift", _num(s["jacobi_rel_drift"], ".3g")))
+    lib = s.get("libration")
+    if isinstance(lib, Mapping):
+        items.append(
+            (
+                "libration (last orbit)",
+                (
+                    f"<b>{html.escape(str(lib.get('state', '?')))}</b>; zenith angle "
+                    f"{_num(lib.get('min_zenith_angle_deg'), '.3f')}–{_num(lib.get('max_zenith_angle_deg'), '.3f')}°"
+                    f" from t = {_num(lib.get('window_start_s'), '.6g')} s"
+                ),
+            )
+        )
+    warnings = s.get("warnings") or []
+    if warnings:
+        items.append(("warnings", f"<b>{len(warnings)}</b> (listed below the carried bodies)"))
+    return items
+
+
+def _bodies_table(result: Result) -> str:
+    """The carried bodies (kind, mass, final coordinate, peak |K_r|, deployment complete) and the
+    run's warnings, from the summary."""
+    s = result.summary
+    bodies = s.get("bodies") or {}
+    parts: list[str] = []
+    if bodies:
+        rows = []
+        for name, b in bodies.items():
+            if not isinstance(b, Mapping):
+                continue
+            coord = b.get("coordinate")
+            final = (
+                f"{_num(b.get('final_coordinate'), '.6g')} <code>{html.escape(str(coord))}</code>" if coord else "–"
+            )
+            done = b.get("deployment_complete")
+            rows.append(
+                f"<tr><td><code>{html.escape(str(name))}</code></td><td>{html.escape(str(b.get('kind', '?')))}</td>"
+                f"<td class=num>{_num(b.get('mass_kg'), '.6g')}</td><td class=num>{final}</td>"
+                f"<td class=num>{_num(b.get('final_progress'), '.6g')}</td>"
+                f"<td class=num>{_num(b.get('peak_Kr_kgm2_s'), '.4g')}</td>"
+                f"<td class=num>{_num(b.get('start_s'), 'g')} – {_num(b.get('end_s'), 'g')}</td>"
+                f"<td>{'–' if done is None else ('yes' if done else '<b>no</b>')}</td></tr>"
+            )
+        parts.append(
+            '<table class="scenario bodies"><thead><tr><th>body</th><th>kind</th><th>mass [kg]</th>'
+            "<th>final coordinate</th><th>final progress</th><th>peak |K<sub>r</sub>| [kg m²/s]</th>"
+            "<th>programme [s]</th><th>deployment complete</th></tr></thead><tbody>" + "".join(rows) + "</tbody></table>"
+        )
+    elif scenario_bodies(_scenario_dict(result)):
+        parts.append("<p>The summary has no per-body block.</p>")
+    else:
+        parts.append("<p>No carried body: a rigid body with fixed geometry.</p>")
+    warnings = s.get("warnings") or []
+    if warnings:
+        items = "".join(f"<li>{html.escape(str(w))}</li>" for w in warnings)
+        parts.append(f'<h3>Warnings</h3><ul class="warnings">{items}</ul>')
+    else:
+        parts.append('<p class="note">No warnings.</p>')
+    return "".join(parts)
+
+
+_CSS = """
+:root { --fg:#1d2733; --muted:#5d6b7a; --line:#dde3ea; --bg:#ffffff; --accent:#1f5f9e; }
+* { box-sizing: border-box; }
+body { margin: 0; font: 14px/1.45 system-ui, -apple-system, "Segoe UI", Roboto, "DejaVu Sans", sans-serif;
+       color: var(--fg); background: var(--bg); }
+header { padding: 14px 24px 8px; border-bottom: 1px solid var(--line); }
+header h1 { margin: 0; font-size: 21px; font-weight: 600; }
+header p { margin: 2px 0 0; color: var(--muted); }
+main { padding: 10px 24px 40px; }
+.cards { display: grid; grid-template-columns: repeat(auto-fill, minmax(300px, 1fr)); gap: 6px 10px; }
+.card { border: 1px solid var(--line); border-radius: 6px; padding: 5px 9px; }
+.card .label { color: var(--muted); font-size: 12px; }
+.card .value { font-variant-numeric: tabular-nums; }
+.view { border: 1px solid var(--line); border-radius: 6px; }
+h2 { font-size: 17px; margin: 14px 0 6px; font-weight: 600; }
+table { border-collapse: collapse; }
+table.scenario td, table.scenario th { padding: 3px 10px; border-bottom: 1px solid var(--line); text-align: left; }
+table.scenario tr.tbl th { background: #f3f6f9; padding-top: 6px; }
+td.num { font-variant-numeric: tabular-nums; }
+.fig { border: 1px solid var(--line); border-radius: 6px; margin: 8px 0 16px; }
+.note { color: var(--muted); max-width: 980px; }
+code { font-size: 13px; }
+"""
+
+
+def report_html(result: Result, *, wall_s: float | None = None) -> str:
+    """The report as one HTML string (see :func:`write_report`)."""
+    import plotly.io as pio
+    from plotly.offline import get_plotlyjs
+
+    from .._version import __version__
+
+    s = result.summary
+    sc = _scenario_dict(result)
+    bodies = scenario_bodies(sc)
+    rigid = not bodies
+    if rigid:
+        kind = "rigid body"
+    elif [b.get("kind") for b in bodies] == ["ring"]:
+        kind = "ring antenna deployment"
+    else:
+        kind = "deployment of " + ", ".join(str(b.get("name")) for b in bodies)
+    craft = str((sc.get("spacecraft") or {}).get("name") or "")
+    sim = sc.get("simulation") or {}
+    created = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
+    ready = "window.deploydynReady = (window.deploydynReady || 0) + 1;"
+
+    def div(fig: Any, div_id: str) -> str:
+        return pio.to_html(
+            fig,
+            include_plotlyjs=False,
+            full_html=False,
+            div_id=div_id,
+            config=_PLOT_CONFIG,
+            auto_play=False,
+            post_script=ready,
+            validate=not isinstance(fig, dict),
+        )
+
+    n_plots = 0
+    parts: list[str] = []
+    if not len(result):
+        why = f" (status {html.escape(str(s.get('status', '?')))}"
+        why += f": {html.escape(str(s['message']))})" if s.get("message") else ")"
+        parts.append(
+            f'<p class="norows"><b>The run produced no rows</b>{why}: there is no 3D view and there are no '
+            "figures; the summary and the scenario follow.</p>"
+        )
+    notes: list[str] = []
+    if len(result):
+        geo = spacecraft_geometry(result)
+        view = div(_view3d(result, geo), VIEW3D_ID)
+        n_plots += 1
+        n_frames = len(geo["rows"])
+        notes = geo["notes"]
+        t_open = float(geo["t"][geo["open"]])
+    else:
+        view = "<p>No rows: nothing to draw.</p>"
+        n_frames = 0
+        t_open = 0.0
+    numbers = "".join(
+        f'<div class="card"><div class="label">{label}</div><div class="value">{value}</div></div>'
+        for label, value in headline_numbers(result, wall_s)
+    )
+    parts.append(f'<section><h2>Headline numbers</h2><div class="cards">{numbers}</div></section>')
+    not_drawn = (" Not drawn: " + "; ".join(notes) + ".") if notes else ""
+    opens = f" The view opens at t = {_num(t_open, 'g')} s, the end of the deployment." if bodies and n_frames else ""
+    parts.append(
+        f"<section><h2>{'Attitude' if rigid else 'Deployment'} in the orbital frame"
+        f"{' — ' + html.escape(craft) if craft else ''}</h2>"
+        f'<div class="view" title="3D view: press Play or drag the time slider">{view}</div>'
+        '<p class="note">The scene axes are the orbital frame O (x along the orbital velocity, y along '
+        "the orbit normal, z to the zenith); the spacecraft turns with the simulated attitude Λ. The bus is the "
+        "uniform box with the carrier's mass and moments of inertia. A ring's drum is a cylinder along body y "
+        "with the current outer winding radius, its ring a circle of the current radius r<sub>k</sub> in the "
+        "body x–z plane; a boom is a line from its root on the bare drum core (the outer winding radius of a "
+        "boom is not among the columns) along its direction with the current length, its tip mass a marker; "
+        "a hinged panel is its <code>size_m</code> rectangle (a marker at its centre of mass without "
+        "<code>size_m</code>) turned about its hinge line by the current angle; a slide is its "
+        "<code>size_m</code> box (length along the slide direction) or a marker; a table body is a marker at "
+        f"its tabulated centre of mass S/m.{not_drawn} {n_frames} frames spread over the run: ▶ Play animates, "
+        f"the slider picks a time, drag a scene to rotate it.{opens}</p></section>"
+    )
+    if len(result):
+        for div_id, heading, fig in _figures(result):
+            parts.append(f"<h2>{heading}</h2><div class=\"fig\">{div(fig, div_id)}</div>")
+            n_plots += 1
+    parts.append(f"<h2>Carried bodies and warnings</h2>{_bodies_table(result)}")
+    parts.append(f"<h2>Scenario</h2>{_scenario_table(result)}")
+    parts.append(
+        '<p class="note">Frames: N inertial (taken as EME2000 in <code>attitude.aem</code>), O orbital, B body. '
+        "Λ takes O into B (scalar first); the inertial momentum K<sub>N</sub> is R<sub>NO</sub>(t) R(Λ) "
+        "(Θ<sup>C</sup> ω + K<sub>r</sub>). See docs/formats.md and docs/model.md.</p>"
+    )
+    title = f"deploydyn report — {craft + ' — ' if craft else ''}{kind}"
+    subtitle = (
+        f"deploydyn {html.escape(str(s.get('deploydyn_version') or __version__))} · "
+        f"{html.escape(str(s.get('status', '?')))} · t<sub>end</sub> = {_num(sim.get('t_end_s'), 'g')} s · "
+        f"epoch {html.escape(str(sim.get('epoch_utc', '')))} UTC · written {created}"
+    )
+    return (
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+        '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
+        '<link rel="icon" href="data:,">\n'
+        f"<title>{html.escape(title)}</title>\n<style>{_CSS}</style>\n"
+        f"<script>window.deploydynPlots = {n_plots};</script>\n"
+        # plotly.js rejects the promise of an animation that a newer one interrupts (Pause, a slider
+        # click during Play) and its buttons do not catch it: swallow exactly those (reason undefined).
+        "<script>window.addEventListener('unhandledrejection', function (e) {"
+        " if (e.reason === undefined) { e.preventDefault(); } });</script>\n"
+        "<script>window.PlotlyConfig = {MathJaxConfig: 'local'};</script>\n"
+        f"<script>{get_plotlyjs()}</script>\n"
+        "</head>\n<body>\n"
+        f"<header><h1>{html.escape(title)}</h1><p>{subtitle}</p></header>\n"
+        "<main>\n" + "\n".join(parts) + "\n</main>\n</body>\n</html>\n"
+    )
+
+
+def spacecraft_geometry_rows(result: Result) -> np.ndarray:
+    """Result rows shown as animation frames."""
+    return _frame_rows(len(result))
+
+
+def write_report(result: Result, path: str | os.PathLike[str], *, wall_s: float | None = None) -> None:
+    """Write the self-contained interactive report of ``result`` to ``path`` (atomically).
+
+    ``wall_s``: total wall time of the run to show next to the engine time (optional; falls back
+    to ``summary["wall_s"]`` when present).
+    """
+    text = report_html(result, wall_s=wall_s)
+    p = Path(os.fspath(path))
+    tmp = p.with_name(f".{p.name}.tmp-{os.getpid()}")
+    try:
+        tmp.write_text(text, encoding="utf-8", newline="\n")
+        os.replace(tmp, p)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise

@@ -1,0 +1,286 @@
+"""The report with carried bodies (no browser): every body drawn from the run's own columns (no
+call into the core), the view opening at the end of the deployment, the libration figure and the
+gravity-gradient numbers, the bodies/warnings table, and a result without rows.
+
+Small, fast variants of the examples: DOP853 rtol 1e-8, coarse output, short runs.
+"""
+
+from __future__ import annotations
+
+import base64
+import math
+from pathlib import Path
+from typing import Any
+
+import deploydyn as dd
+import numpy as np
+import pytest
+from deploydyn import _core
+from deploydyn.plots import report
+from deploydyn.results import Result
+
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLES = ROOT / "examples"
+FASTER = {"simulation.method": "dop853", "simulation.rtol": 1e-8, "simulation.atol": 1e-12}
+
+SLIDE_TOML = """
+[spacecraft]
+name = "SLIDER"
+mass_kg = 30.0
+inertia_kgm2 = [2.0, 2.5, 3.0]
+
+[[bodies]]
+name = "tray"
+kind = "slide"
+mass_kg = 1.5
+inertia_kgm2 = [0.01, 0.01, 0.01]
+cm_m = [0.2, 0.0, 0.1]
+direction = [1.0, 0.0, 0.0]
+distance_m = 0.6
+size_m = [0.3, 0.2]
+
+[bodies.law]
+start_s = 5.0
+duration_s = 20.0
+ramp_s = 5.0
+
+[simulation]
+t_end_s = 40.0
+method = "dop853"
+rtol = 1e-8
+output_step_s = 0.5
+"""
+
+
+def _run(name: str, **changes: Any) -> dd.Result:
+    sc = dd.Scenario.from_toml(EXAMPLES / f"{name}.toml").with_changes({**FASTER, **changes})
+    res = dd.simulate(sc)
+    assert res.status in ("ok", "inaccurate"), res.message
+    return res
+
+
+@pytest.fixture(scope="module")
+def panels() -> dd.Result:
+    """panels_then_ring with drawing sizes for the two panels."""
+    return _run(
+        "panels_then_ring",
+        **{
+            "simulation.output_step_s": 1.0,
+            "bodies.panel_px.size_m": [0.4, 0.5],
+            "bodies.panel_mx.size_m": [0.4, 0.5],
+        },
+    )
+
+
+@pytest.fixture(scope="module")
+def boom() -> dd.Result:
+    return _run("gg_boom", **{"simulation.output_step_s": 1.0})
+
+
+@pytest.fixture(scope="module")
+def boom_gg() -> dd.Result:
+    """gg_boom_capture over two orbits."""
+    return _run("gg_boom_capture", **{"simulation.t_end_s": 11640.0})
+
+
+@pytest.fixture(scope="module")
+def slide() -> dd.Result:
+    res = dd.simulate(dd.Scenario.from_toml_str(SLIDE_TOML))
+    assert res.status == "ok", res.message
+    return res
+
+
+def _decode(spec: dict[str, str]) -> np.ndarray:
+    return np.frombuffer(base64.b64decode(spec["bdata"]), dtype=np.dtype(spec["dtype"]).newbyteorder("<"))
+
+
+def _points(trace: dict[str, Any]) -> np.ndarray:
+    return np.stack([_decode(trace[c]) for c in "xyz"], axis=1).astype(float)
+
+
+def _trace_index(fig: dict[str, Any], scene: str, contains: str) -> int:
+    for i, t in enumerate(fig["data"]):
+        if t.get("scene") == scene and contains in str(t.get("name")):
+            return i
+    raise AssertionError(f"no trace named like {contains!r} in {scene}: {[t.get('name') for t in fig['data']]}")
+
+
+def _in_body_axes(fig: dict[str, Any], geo: dict[str, Any], k: int, i_trace: int) -> np.ndarray:
+    """Points of trace i (close-up scene: origin C1, O axes) of frame k back in B axes."""
+    return _points(fig["frames"][k]["data"][i_trace]) @ geo["R"][k]
+
+
+def _rot(axis: np.ndarray, angle: float) -> np.ndarray:
+    axis = axis / np.linalg.norm(axis)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
+
+
+@pytest.fixture()
+def no_mass_props(monkeypatch: pytest.MonkeyPatch) -> None:
+    def refuse(*args: Any, **kwargs: Any) -> None:
+        raise AssertionError("the report called _core.mass_props")
+
+    monkeypatch.setattr(_core, "mass_props", refuse)
+
+
+# --------------------------------------------------------------------------------------------
+def test_report_builds_without_calling_the_core(no_mass_props: None, panels: dd.Result, boom_gg: dd.Result) -> None:
+    paper = dd.simulate(dd.Scenario.paper().with_changes({**FASTER, "simulation.output_step_s": 1.0}))
+    for res in (panels, boom_gg, paper):
+        html = report.report_html(res)
+        assert 'id="view3d"' in html
+
+
+def test_panels_and_ring_are_drawn(panels: dd.Result) -> None:
+    html = report.report_html(panels)
+    for name in ("panel_px (hinged panel)", "panel_mx (hinged panel)", "antenna ring (deployed tape)",
+                 "antenna drum"):  # fmt: skip
+        assert name in html, name
+    fig = report._view3d(panels)
+    geo = report.spacecraft_geometry(panels)
+    last = len(geo["rows"]) - 1
+    sc = panels.scenario.to_dict()
+    for body in sc["bodies"][:2]:
+        i = _trace_index(fig, "scene2", f"{body['name']} (hinged panel)")
+        corners = _in_body_axes(fig, geo, last, i)
+        hp, cm = np.asarray(body["hinge_point_m"]), np.asarray(body["cm_m"])
+        expect = hp + _rot(np.asarray(body["hinge_axis"], float), math.radians(body["angle_deg"])) @ (cm - hp)
+        np.testing.assert_allclose(corners.mean(axis=0), expect, atol=1e-5)  # the panel centre turned by 90 deg
+        w, h = body["size_m"]
+        edges = sorted(np.linalg.norm(np.roll(corners, -1, axis=0) - corners, axis=1))
+        np.testing.assert_allclose(edges, sorted([w, w, h, h]), atol=1e-5)
+        # the panel plane holds the hinge axis
+        normal = np.cross(corners[1] - corners[0], corners[3] - corners[0])
+        assert abs(np.dot(normal, body["hinge_axis"])) < 1e-5
+    # the ring: radius and drum from the antenna_* columns
+    i_ring = _trace_index(fig, "scene2", "antenna ring")
+    ring = _in_body_axes(fig, geo, last, i_ring)
+    radius = np.linalg.norm(ring - ring[:-1].mean(axis=0), axis=1)
+    np.testing.assert_allclose(radius, panels["antenna_rk_m"][geo["rows"][last]], rtol=2e-3)
+    np.testing.assert_allclose(geo["r_L"], panels["antenna_rL_m"][geo["rows"]])
+    # the whole-spacecraft scene is centred on C (the rC columns)
+    np.testing.assert_allclose(geo["r_c"][-1], [panels[c][-1] for c in ("rCx_m", "rCy_m", "rCz_m")])
+
+
+def test_boom_and_tip_are_drawn(boom: dd.Result) -> None:
+    html = report.report_html(boom)
+    assert "boom (boom)" in html and "boom tip mass" in html
+    fig = report._view3d(boom)
+    geo = report.spacecraft_geometry(boom)
+    b = boom.scenario.to_dict()["bodies"][0]
+    d_c, a, d = (np.asarray(b[k], float) for k in ("drum_center_m", "drum_axis", "boom_direction"))
+    root = d_c + b["drum_core_radius_m"] * np.cross(d, a)
+    i_boom = _trace_index(fig, "scene2", "boom (boom)")
+    i_tip = _trace_index(fig, "scene2", "tip mass")
+    for k in (0, len(geo["rows"]) // 2, len(geo["rows"]) - 1):
+        length = boom["boom_length_m"][geo["rows"][k]]
+        line = _in_body_axes(fig, geo, k, i_boom)
+        np.testing.assert_allclose(line, [root, root + length * d], atol=1e-5)
+        np.testing.assert_allclose(_in_body_axes(fig, geo, k, i_tip)[0], root + length * d, atol=1e-5)
+    assert abs(boom["boom_length_m"][-1] - 6.0) < 1e-9
+
+
+def test_slide_box_moves_along_its_direction(slide: dd.Result) -> None:
+    fig = report._view3d(slide)
+    geo = report.spacecraft_geometry(slide)
+    i = _trace_index(fig, "scene2", "tray (slide)")
+    first = _in_body_axes(fig, geo, 0, i)
+    last = _in_body_axes(fig, geo, len(geo["rows"]) - 1, i)
+    np.testing.assert_allclose(first.mean(axis=0), [0.2, 0.0, 0.1], atol=1e-5)
+    np.testing.assert_allclose(last.mean(axis=0), [0.8, 0.0, 0.1], atol=1e-5)
+    extent = last.max(axis=0) - last.min(axis=0)
+    np.testing.assert_allclose(extent, [0.3, 0.2, 0.2], atol=1e-5)
+
+
+def test_table_body_is_a_marker_at_its_centre_of_mass() -> None:
+    res = _run("table_truss", **{"simulation.method": "rk4", "simulation.step_s": 0.05, "simulation.output_step_s": 2.0})
+    fig = report._view3d(res)
+    geo = report.spacecraft_geometry(res)
+    i = _trace_index(fig, "scene2", "truss (table body")
+    # the truss (1 kg/m) pushed out along +x from P0 = (0.3, 0.05, 0.2): S/m moves out along x
+    p0 = _in_body_axes(fig, geo, 0, i)[0]
+    p1 = _in_body_axes(fig, geo, len(geo["rows"]) - 1, i)[0]
+    assert p1[0] > p0[0] + 1.0
+    np.testing.assert_allclose(p1[1:], p0[1:], atol=1e-4)
+    assert not geo["notes"]
+
+
+def test_a_table_body_without_its_file_is_noted() -> None:
+    res = _run("table_truss", **{"simulation.method": "rk4", "simulation.step_s": 0.1, "simulation.t_end_s": 4.0})
+    sc = res.scenario.to_dict()
+    sc["bodies"][0]["file"] = "/nonexistent/table_truss.csv"
+
+    class _Sc:
+        def to_dict(self) -> dict[str, Any]:
+            return sc
+
+    moved = Result(res.columns, res.data, res.summary, _Sc())  # type: ignore[arg-type]
+    geo = report.spacecraft_geometry(moved)
+    assert geo["notes"] and "truss" in geo["notes"][0]
+    assert "Not drawn: truss" in report.report_html(moved)
+
+
+def test_view_opens_at_the_end_of_the_deployment(panels: dd.Result, boom_gg: dd.Result) -> None:
+    for res in (panels, boom_gg):
+        fig = report._view3d(res)
+        geo = report.spacecraft_geometry(res)
+        k = fig["layout"]["sliders"][0]["active"]
+        end = max(b["end_s"] for b in res.summary["bodies"].values())
+        assert geo["t"][k] >= end and (k == 0 or geo["t"][k - 1] < end)
+        assert 0 < k < len(geo["rows"]) - 1  # frames spread over the whole run, not the deployment only
+        # the initial data is that frame's
+        for a, b in zip(fig["data"], fig["frames"][k]["data"], strict=True):
+            assert a["x"] == b["x"]
+        name = res.scenario.to_dict()["spacecraft"]["name"]
+        assert name in fig["layout"]["annotations"][0]["text"]
+        assert name in report.report_html(res).split("</title>")[0]
+
+
+def test_gravity_gradient_numbers_and_libration_figure(boom_gg: dd.Result, boom: dd.Result) -> None:
+    html = report.report_html(boom_gg)
+    s = boom_gg.summary
+    assert 'id="fig10"' in html and "Figure 10" in html
+    assert "Jacobi integral" in html and "gravity gradient (N m)" in html
+    assert f"<b>{s['libration']['state']}</b>" in html
+    labels = [label for label, _ in report.headline_numbers(boom_gg)]
+    assert any("libration" in x for x in labels) and any("Jacobi" in x for x in labels)
+    _heading, fig = report._libration_figure(boom_gg)
+    x = np.asarray(fig.data[0].x, dtype=float)
+    w_o = math.sqrt(3.986004418e14 / (6378137.0 + 600000.0) ** 3)
+    assert abs(x[-1] - boom_gg.t[-1] * w_o / (2 * math.pi)) < 1e-9 and 1.9 < x[-1] < 2.1
+    assert len(fig.layout.shapes) == 2  # the two capture bands
+    # gravity gradient off: no figure 10, no libration numbers
+    off = report.report_html(boom)
+    assert 'id="fig10"' not in off and "Jacobi integral" not in off
+
+
+def test_bodies_and_warnings_table(panels: dd.Result) -> None:
+    html = report.report_html(panels)
+    section = html.split("Carried bodies and warnings</h2>")[1].split("<h2>")[0]
+    for name, kind in (("panel_px", "hinge"), ("panel_mx", "hinge"), ("antenna", "ring")):
+        assert f"<td><code>{name}</code></td><td>{kind}</td>" in section
+    assert "peak |K<sub>r</sub>|" in section and "deployment complete" in section
+    assert "<code>angle_deg</code>" in section and "<code>psi_rad</code>" in section
+    assert "No warnings." in section
+    # a cut-off deployment: the core's warning and "no" in the table
+    with pytest.warns(dd.DeploydynWarning):
+        cut = _run("panels_then_ring", **{"simulation.t_end_s": 100.0, "simulation.output_step_s": 1.0})
+    assert cut.summary["warnings"]
+    html = report.report_html(cut)
+    section = html.split("Carried bodies and warnings</h2>")[1]
+    assert "<h3>Warnings</h3>" in section and "<td><b>no</b></td>" in section
+
+
+def test_zero_row_result_builds_a_report(tmp_path: Path, boom_gg: dd.Result, no_mass_props: None) -> None:
+    summary = dict(boom_gg.summary, status="failed", message="the run failed at t = 0")
+    empty = Result(boom_gg.columns, np.zeros((0, len(boom_gg.columns))), summary, boom_gg.scenario)
+    path = tmp_path / report.REPORT_NAME
+    report.write_report(empty, path)
+    text = path.read_text(encoding="utf-8")
+    assert "no rows" in text and "the run failed at t = 0" in text
+    assert "window.deploydynPlots = 0" in text
+    assert "Carried bodies and warnings" in text and "<h2>Scenario</h2>" in text
+    # also with a bare summary (no bodies block, no scenario)
+    bare = Result(dd.COLUMNS, np.zeros((0, len(dd.COLUMNS))), {"status": "failed"}, None)
+    assert "no rows" in report.report_html(bare)
