@@ -28,7 +28,6 @@ import json
 import math
 import os
 import re
-import sqlite3
 import sys
 import threading
 import time
@@ -45,6 +44,8 @@ from ..config import Scenario
 from .spec import Combo, DesignSpec
 from .._extras import need
 from ..errors import ConfigError
+from ..sweeps.executors import DaskExecutor
+from ..sweeps.ledger import connect, remove_files
 
 __all__ = ["LEDGER_NAME", "DesignInterrupted", "DesignResult", "design"]
 
@@ -103,19 +104,15 @@ def _candidate_hash(combo: int, values: Mapping[str, Any]) -> str:
 
 
 class Ledger:
-    """``DIR/design.sqlite``: one row per evaluation, keyed by the candidate's hash."""
+    """``DIR/design.sqlite``: one row per evaluation, keyed by the candidate's hash (opened and
+    removed like the sweep's ledger, :mod:`deploydyn.sweeps.ledger`; its tables are its own)."""
 
     def __init__(self, path: Path, sha256: str, restart: bool) -> None:
         self.path = path
         if restart and path.exists():
-            for suffix in ("", "-wal", "-shm"):
-                p = Path(str(path) + suffix)
-                if p.exists():
-                    p.unlink()
+            remove_files(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        self.db = sqlite3.connect(str(path), timeout=30.0, check_same_thread=False)
-        self.db.execute("PRAGMA journal_mode=WAL")
-        self.db.execute("PRAGMA synchronous=NORMAL")
+        self.db = connect(path, check_same_thread=False)  # the sweep ledger's connection (WAL)
         self.db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
         self.db.execute(
             "CREATE TABLE IF NOT EXISTS evals (hash TEXT PRIMARY KEY, seq INTEGER UNIQUE, combo INTEGER, "
@@ -225,17 +222,21 @@ class _LocalRunner:
 
 
 class _DaskRunner:
-    def __init__(self, dask_local: int | None, scheduler: str | None) -> None:
-        from dask.distributed import Client, LocalCluster
+    """Candidates as Dask tasks; the cluster is started (or the scheduler reached) and closed by
+    the sweep's Dask executor (:class:`deploydyn.sweeps.executors.DaskExecutor`)."""
 
-        self.cluster = None
+    def __init__(self, dask_local: int | None, scheduler: str | None) -> None:
+        n_local = None if scheduler is not None else int(dask_local or 1)
+        self.executor = DaskExecutor(n_local=n_local, scheduler=scheduler, client=None, threads=1, retries=0)
+        try:
+            self.executor.start()
+        except BaseException:
+            self.executor.close()
+            raise
+        self.client = self.executor.client
         if scheduler is not None:
-            self.client = Client(scheduler, timeout="20s")
             self.label = f"Dask scheduler {scheduler}"
         else:
-            self.cluster = LocalCluster(n_workers=int(dask_local or 1), threads_per_worker=1, processes=True,
-                                        dashboard_address=None)
-            self.client = Client(self.cluster)
             self.label = f"Dask LocalCluster of {dask_local} workers"
         self.workers = max(1, len(self.client.scheduler_info().get("workers", {})) or int(dask_local or 1))
 
@@ -251,11 +252,7 @@ class _DaskRunner:
         return out
 
     def close(self) -> None:
-        try:
-            self.client.close()
-        finally:
-            if self.cluster is not None:
-                self.cluster.close()
+        self.executor.close()
 
 
 # --------------------------------------------------------------------------------------------

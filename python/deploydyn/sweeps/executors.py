@@ -25,7 +25,7 @@ from ..errors import SweepError, SweepInterrupted, SweepRuntimeError
 from .ledger import metrics_from_summary
 from ..results import COLUMNS
 
-__all__ = ["MAX_THREADS", "ChunkResult", "check_scheduler", "engine_busy"]
+__all__ = ["MAX_THREADS", "ChunkResult", "DaskExecutor", "LocalExecutor", "check_scheduler", "engine_busy"]
 
 _ENGINE_THREAD = "deploydyn-sweep-engine"
 
@@ -166,7 +166,7 @@ def _check_stop(stop: threading.Event | None) -> None:
         raise SweepInterrupted(getattr(stop, "signum", None), None, 0, 0)
 
 
-class _Local:
+class LocalExecutor:
     """Chunks through ``_core.simulate_batch`` on one engine thread (Rayon over all cores);
     the calling thread writes the ledger while the next chunk runs."""
 
@@ -236,7 +236,7 @@ _LOCAL_CLUSTER_CONFIG: dict[str, Any] = {
 }
 
 
-class _Dask:
+class DaskExecutor:
     """Chunks as Dask tasks on a LocalCluster or an existing scheduler, gathered with
     ``as_completed``; a chunk on a lost worker is recomputed by Dask."""
 

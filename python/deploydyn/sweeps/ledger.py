@@ -66,6 +66,7 @@ __all__ = [
     "LedgerIOError",
     "SweepLock",
     "io_faults",
+    "connect",
     "ledger_path",
     "load_sweep",
     "load_timeseries",
@@ -74,6 +75,7 @@ __all__ = [
     "quote_ident",
     "read_meta",
     "read_runs",
+    "remove_files",
 ]
 
 LEDGER_NAME = "sweep.sqlite"
@@ -355,8 +357,10 @@ def metrics_from_summary(summary: Mapping[str, Any]) -> tuple[Any, ...]:
     )
 
 
-def _connect(path: Path) -> sqlite3.Connection:
-    con = sqlite3.connect(str(path), timeout=30.0, isolation_level="DEFERRED")
+def connect(path: Path, *, check_same_thread: bool = True) -> sqlite3.Connection:
+    """A read-write connection to an SQLite ledger in WAL mode (the sweep's, and the design's
+    ``design.sqlite``)."""
+    con = sqlite3.connect(str(path), timeout=30.0, isolation_level="DEFERRED", check_same_thread=check_same_thread)
     con.execute("PRAGMA journal_mode=WAL")
     con.execute("PRAGMA synchronous=NORMAL")  # WAL: a commit survives a crash of the process
     return con
@@ -443,7 +447,7 @@ class Ledger:
             with io_faults(path, "create the ledger"):
                 d.mkdir(parents=True, exist_ok=True)
                 remove_files(path)
-                con = _connect(path)
+                con = connect(path)
                 with con:
                     con.execute("CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)")
                     con.execute(f"CREATE TABLE runs ({', '.join(coldefs)})")
@@ -471,7 +475,7 @@ class Ledger:
             )
         params = [p["key"] for p in json.loads(meta.get("parameters", "[]"))]
         with io_faults(path, "open the ledger"):
-            return cls(_connect(path), path, params)
+            return cls(connect(path), path, params)
 
     def close(self) -> None:
         """Close the connection, leaving the ledger as one file: the WAL is checkpointed into

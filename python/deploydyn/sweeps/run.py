@@ -32,8 +32,8 @@ from ..errors import SweepError, SweepInterrupted, SweepRuntimeError
 from .executors import (
     MAX_THREADS,
     ChunkResult,
-    _Dask,
-    _Local,
+    DaskExecutor,
+    LocalExecutor,
     check_scheduler,
     engine_busy,  # noqa: F401 - re-exported (the CLI uses it)
 )
@@ -378,11 +378,11 @@ def _run_locked(
     samples = sw.sample()
     meta, done = _existing(out, sw, restart)
     todo = [rid for rid in range(sw.n_runs) if rid not in done]
-    executor: _Local | _Dask
+    executor: LocalExecutor | DaskExecutor
     if dask_local is None and scheduler is None and client is None:
-        executor = _Local(0 if threads is None else threads)  # 0: all cores
+        executor = LocalExecutor(0 if threads is None else threads)  # 0: all cores
     else:
-        executor = _Dask(
+        executor = DaskExecutor(
             n_local=dask_local,
             scheduler=scheduler,
             client=client,
@@ -414,11 +414,11 @@ def _run_locked(
     else:
         say(f"  nothing to run: all {sw.n_runs} runs are in the ledger")
 
-    if isinstance(executor, _Dask) and todo:
+    if isinstance(executor, DaskExecutor) and todo:
         executor.start_in_background()  # the cluster starts while the scenarios are validated
     try:
         specs = sw.specs(samples, todo, stop)  # every scenario validated before anything runs
-        if isinstance(executor, _Dask) and todo:
+        if isinstance(executor, DaskExecutor) and todo:
             executor.wait_started(stop)  # an unreachable cluster leaves no ledger behind
     except BaseException:
         executor.close()
@@ -477,7 +477,7 @@ def _run_locked(
     finished = False
     try:
         if chunks:
-            if isinstance(executor, _Dask):
+            if isinstance(executor, DaskExecutor):
                 progress.restart_clock()
             lost = executor.run(chunks, sw.timeseries_every_s, sw.timeseries_columns, handle, stop)
         progress.close()
