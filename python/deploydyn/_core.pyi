@@ -55,6 +55,8 @@ class SimOutput(TypedDict, total=False):
 
 #: The 27 base output column names of 0.1, in order (every run starts with them).
 COLUMNS: list[str]
+#: Each body kind's name in titles (``"ring"`` -> ``"ring antenna"``).
+KIND_TITLES: dict[str, str]
 
 def version() -> str:
     """Version of the core (the Cargo workspace version)."""
@@ -89,6 +91,10 @@ def simulate_batch(
 
     An invalid spec gives ``{"summary": {"status": "failed", "message": ...}}``.
     """
+
+def body_sketch(spec_json: str, times_s: list[float]) -> list[dict[str, Any]]:
+    """Each carried body's drawing at the times: ``[{"name", "kind", "parts": [{"label", "role",
+    "size", "near", "faces", "points" (len(times), n, 3) [m, B about C1]}]}]``."""
 
 def mass_props(spec_json: str, t_s: float) -> dict[str, Any]:
     """System mass properties of a scenario at time ``t_s`` (inertia, K_r, r_C and derivatives)."""

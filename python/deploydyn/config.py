@@ -437,11 +437,12 @@ def _resolve_body(i: int, b: Any, base_dir: str | None) -> dict[str, Any]:
     return {"name": name, "kind": kind, **{k: v for k, v in out.items() if k not in ("name", "kind")}}
 
 
-def _resolve(user: Any, base_dir: str | None = None) -> dict[str, Any]:
-    """Names, types and defaults in Python; every rule in the core."""
+def _resolve(user: Any, base_dir: str | None = None) -> tuple[dict[str, Any], list[str]]:
+    """Names, types and defaults in Python; every rule in the core (once): the resolved dict and
+    the core's warnings."""
     out = _resolve_only(user, base_dir)
-    _core.validate(json.dumps(out, allow_nan=False), DEFAULT_MAX_ROWS * 1000)
-    return out
+    warnings = _core.validate(json.dumps(out, allow_nan=False), DEFAULT_MAX_ROWS * 1000)
+    return out, list(warnings)
 
 
 def _resolve_only(user: Any, base_dir: str | None = None) -> dict[str, Any]:
@@ -486,16 +487,24 @@ def _toml_value(v: Any) -> str:
 class Scenario:
     """A validated, fully resolved scenario (immutable: the changing methods return new ones)."""
 
-    __slots__ = ("_d",)
+    __slots__ = ("_d", "_warnings")
 
-    def __init__(self, resolved: dict[str, Any], *, _validated: bool = False) -> None:
-        self._d = resolved if _validated else _resolve(resolved)
+    def __init__(
+        self, resolved: dict[str, Any], *, _validated: bool = False, _warnings: list[str] | None = None
+    ) -> None:
+        # The core checks a scenario once, when it is made; its warnings are kept with it.
+        if _validated:
+            self._d, self._warnings = resolved, _warnings
+        else:
+            self._d, self._warnings = _resolve(resolved)
 
     @property
     def warnings(self) -> list[str]:
         """What the core finds allowed but probably not meant (a programme cut off by
         ``t_end_s``, one that never starts); each run repeats them in its summary."""
-        return list(_core.validate(self.to_json(), DEFAULT_MAX_ROWS * 1000))
+        if self._warnings is None:  # made from an already checked dict: ask the core once
+            self._warnings = list(_core.validate(self.to_json(), DEFAULT_MAX_ROWS * 1000))
+        return list(self._warnings)
 
     # -- constructors ----------------------------------------------------------------------
     @classmethod
@@ -508,7 +517,8 @@ class Scenario:
         """Validate ``d`` (missing keys and tables filled from the paper scenario, except
         ``antenna`` and ``deployment``: without them there is no ring). Relative file paths of
         ``[[bodies]]`` resolve against ``base_dir`` (the scenario file's folder)."""
-        return cls(_resolve(d, base_dir), _validated=True)
+        resolved, warnings = _resolve(d, base_dir)
+        return cls(resolved, _validated=True, _warnings=warnings)
 
     @classmethod
     def from_toml(cls, path: str | os.PathLike[str]) -> Scenario:
@@ -627,8 +637,12 @@ class Scenario:
         return Scenario.from_dict(d)
 
     def check_limits(self, max_rows: int = DEFAULT_MAX_ROWS) -> None:
-        """Refuse runaway runs: too many output rows or RK4 steps (raises ConfigError)."""
-        _core.validate(self.to_json(), int(max_rows))
+        """Refuse runaway runs: too many output rows or RK4 steps (raises ConfigError).
+
+        The RK4 step limit and every other rule were checked when the scenario was made; only a
+        row limit below the one it was checked with needs the core again (for its message)."""
+        if self.n_rows > int(max_rows):
+            _core.validate(self.to_json(), int(max_rows))
 
     @property
     def n_rows(self) -> int:
@@ -674,3 +688,15 @@ class Scenario:
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self._d = state["d"]
+        self._warnings = None
+
+
+def scenario_bodies(sc: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """The carried bodies of a resolved scenario dict (name, kind and keys), the ``[antenna]`` +
+    ``[deployment]`` shorthand included as what the core makes of it: the ring body named
+    ``antenna`` (its columns are ``antenna_*``)."""
+    bodies = [dict(b) for b in (sc.get("bodies") or []) if isinstance(b, Mapping)]
+    ant = sc.get("antenna")
+    if isinstance(ant, Mapping) and not any(b.get("name") == "antenna" for b in bodies):
+        bodies.insert(0, {"name": "antenna", "kind": "ring", **ant})
+    return bodies

@@ -52,6 +52,51 @@ output_step_s = 0.5
 """
 
 
+def _boom_winding_radius(b: dict[str, Any], paid_out_m: float) -> float:
+    """Outer winding radius r_L of a boom's drum with ``paid_out_m`` of its tape out, from the
+    Archimedean spiral alone (independent of the core): rho = kappa phi, kappa = thickness/(2 pi),
+    arc length F(phi) = (kappa/2)(phi sqrt(1 + phi^2) + asinh phi); the tape of length L wound from
+    phi_B = r0/kappa ends at phi_A, F(phi_A) - F(phi_B) = L; with s paid out its outer end is at
+    phi_e, F(phi_e) = F(phi_A) - s, and r_L = kappa phi_e."""
+    from scipy.optimize import brentq
+
+    kappa = b["tape_thickness_m"] / (2 * math.pi)
+    big_l = b["length_m"]
+
+    def f(phi: float) -> float:
+        return 0.5 * kappa * (phi * math.sqrt(1 + phi * phi) + math.asinh(phi))
+
+    phi_b = b["drum_core_radius_m"] / kappa
+    phi_a = brentq(lambda p: f(p) - f(phi_b) - big_l, phi_b, phi_b + big_l / kappa, xtol=1e-14, rtol=1e-15)
+    if paid_out_m >= big_l:
+        return kappa * phi_b
+    phi_e = brentq(lambda p: f(p) - (f(phi_a) - paid_out_m), phi_b, phi_a, xtol=1e-14, rtol=1e-15)
+    return kappa * phi_e
+
+
+def _ring_geometry(geo: dict[str, Any], name: str = "antenna") -> dict[str, np.ndarray]:
+    """A ring body's drawn drum and ring (from the core's sketch, points in B): per frame the drum
+    centre (mid-point of the two cap centres), the drum radius (rim distance from its axis), the
+    ring centre and radius."""
+    drum = next(p for p in geo["parts"] if p["body"] == name and "drum" in p["name"])["pts"]
+    ring = next(p for p in geo["parts"] if p["body"] == name and "ring" in p["name"])["pts"]
+    caps = drum[:, -2:, :]
+    centre = caps.mean(axis=1)
+    axis = (caps[:, 1] - caps[:, 0]) / np.linalg.norm(caps[:, 1] - caps[:, 0], axis=1)[:, None]
+    rim = drum[:, :-2, :] - centre[:, None, :]
+    along = np.einsum("nmi,ni->nm", rim, axis)
+    radial = rim - along[..., None] * axis[:, None, :]
+    ring_centre = ring[:, :-1, :].mean(axis=1)
+    return {
+        "drum_center": centre,
+        "r_L": np.linalg.norm(radial, axis=2).mean(axis=1),
+        "r_L_spread": np.ptp(np.linalg.norm(radial, axis=2), axis=1),
+        "ring_centre": ring_centre,
+        "r_k": np.linalg.norm(ring[:, :-1, :] - ring_centre[:, None, :], axis=2).mean(axis=1),
+    }
+
+
+
 def _run(name: str, **changes: Any) -> dd.Result:
     sc = dd.Scenario.from_toml(EXAMPLES / f"{name}.toml").with_changes({**FASTER, **changes})
     res = dd.simulate(sc)
@@ -125,7 +170,7 @@ def no_mass_props(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 # --------------------------------------------------------------------------------------------
-def test_report_builds_without_calling_the_core(no_mass_props: None, panels: dd.Result, boom_gg: dd.Result) -> None:
+def test_report_builds_without_calling_mass_props(no_mass_props: None, panels: dd.Result, boom_gg: dd.Result) -> None:
     paper = dd.simulate(dd.Scenario.paper().with_changes({**FASTER, "simulation.output_step_s": 1.0}))
     for res in (panels, boom_gg, paper):
         html = report.report_html(res)
@@ -158,7 +203,10 @@ def test_panels_and_ring_are_drawn(panels: dd.Result) -> None:
     ring = _in_body_axes(fig, geo, last, i_ring)
     radius = np.linalg.norm(ring - ring[:-1].mean(axis=0), axis=1)
     np.testing.assert_allclose(radius, panels["antenna_rk_m"][geo["rows"][last]], rtol=2e-3)
-    np.testing.assert_allclose(geo["r_L"], panels["antenna_rL_m"][geo["rows"]])
+    ring_geo = _ring_geometry(geo)
+    np.testing.assert_allclose(ring_geo["r_L"], panels["antenna_rL_m"][geo["rows"]], rtol=1e-12)
+    np.testing.assert_allclose(ring_geo["r_k"], panels["antenna_rk_m"][geo["rows"]], rtol=1e-12)
+    assert ring_geo["r_L_spread"].max() < 1e-12  # the drum is a true cylinder
     # the whole-spacecraft scene is centred on C (the rC columns)
     np.testing.assert_allclose(geo["r_c"][-1], [panels[c][-1] for c in ("rCx_m", "rCy_m", "rCz_m")])
 
@@ -170,11 +218,13 @@ def test_boom_and_tip_are_drawn(boom: dd.Result) -> None:
     geo = report.spacecraft_geometry(boom)
     b = boom.scenario.to_dict()["bodies"][0]
     d_c, a, d = (np.asarray(b[k], float) for k in ("drum_center_m", "drum_axis", "boom_direction"))
-    root = d_c + b["drum_core_radius_m"] * np.cross(d, a)
+    a, d = a / np.linalg.norm(a), d / np.linalg.norm(d)
     i_boom = _trace_index(fig, "scene2", "boom (boom)")
     i_tip = _trace_index(fig, "scene2", "tip mass")
     for k in (0, len(geo["rows"]) // 2, len(geo["rows"]) - 1):
         length = boom["boom_length_m"][geo["rows"][k]]
+        # the tape leaves the drum at its current outer winding radius: A = D + r_L (d x a)
+        root = d_c + _boom_winding_radius(b, length) * np.cross(d, a)
         line = _in_body_axes(fig, geo, k, i_boom)
         np.testing.assert_allclose(line, [root, root + length * d], atol=1e-5)
         np.testing.assert_allclose(_in_body_axes(fig, geo, k, i_tip)[0], root + length * d, atol=1e-5)
@@ -284,3 +334,19 @@ def test_zero_row_result_builds_a_report(tmp_path: Path, boom_gg: dd.Result, no_
     # also with a bare summary (no bodies block, no scenario)
     bare = Result(dd.COLUMNS, np.zeros((0, len(dd.COLUMNS))), {"status": "failed"}, None)
     assert "no rows" in report.report_html(bare)
+
+
+def test_the_drawing_code_knows_no_kind() -> None:
+    """The report, the figures and the summary table draw what the core's sketch returns: no
+    kind name appears as a string in their code (a new kind needs no change here)."""
+    import ast
+
+    from deploydyn import _core
+
+    kinds = set(_core.KIND_TITLES)
+    assert kinds == {"ring", "boom", "hinge", "slide", "table"}
+    plots_dir = Path(report.__file__).parent
+    for path in sorted(plots_dir.glob("*.py")):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        literals = {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str)}
+        assert not literals & kinds, (path.name, literals & kinds)

@@ -43,6 +43,29 @@ VIEWPORT = {"width": 1400, "height": 1100}
 READY_TIMEOUT_MS = 120_000
 
 
+def _ring_geometry(geo: dict[str, Any], name: str = "antenna") -> dict[str, np.ndarray]:
+    """A ring body's drawn drum and ring (from the core's sketch, points in B): per frame the drum
+    centre (mid-point of the two cap centres), the drum radius (rim distance from its axis), the
+    ring centre and radius."""
+    drum = next(p for p in geo["parts"] if p["body"] == name and "drum" in p["name"])["pts"]
+    ring = next(p for p in geo["parts"] if p["body"] == name and "ring" in p["name"])["pts"]
+    caps = drum[:, -2:, :]
+    centre = caps.mean(axis=1)
+    axis = (caps[:, 1] - caps[:, 0]) / np.linalg.norm(caps[:, 1] - caps[:, 0], axis=1)[:, None]
+    rim = drum[:, :-2, :] - centre[:, None, :]
+    along = np.einsum("nmi,ni->nm", rim, axis)
+    radial = rim - along[..., None] * axis[:, None, :]
+    ring_centre = ring[:, :-1, :].mean(axis=1)
+    return {
+        "drum_center": centre,
+        "r_L": np.linalg.norm(radial, axis=2).mean(axis=1),
+        "r_L_spread": np.ptp(np.linalg.norm(radial, axis=2), axis=1),
+        "ring_centre": ring_centre,
+        "r_k": np.linalg.norm(ring[:, :-1, :] - ring_centre[:, None, :], axis=2).mean(axis=1),
+    }
+
+
+
 # --------------------------------------------------------------------------------------------
 # Fixtures
 # --------------------------------------------------------------------------------------------
@@ -412,16 +435,17 @@ def test_screenshot_for_the_docs(page: Page) -> None:
 def test_view_geometry_follows_the_model(paper_dop853: dd.Result) -> None:
     geo = report.spacecraft_geometry(paper_dop853)
     assert len(geo["rows"]) >= 100 and geo["rows"][0] == 0 and geo["rows"][-1] == len(paper_dop853) - 1
-    d = geo["drum_center"]
-    np.testing.assert_allclose(d, [1.0, 0.2, 0.2])
+    rg = _ring_geometry(geo)
+    np.testing.assert_allclose(rg["drum_center"], np.broadcast_to([1.0, 0.2, 0.2], rg["drum_center"].shape), atol=1e-12)
+    d = rg["drum_center"][0]
     # outer winding radius: full drum at t = 0, bare core (r0) at the end; ring from one turn to R_k
-    assert 0.3 < geo["r_L"][0] < 0.33 and abs(geo["r_L"][-1] - 0.2) < 1e-9
-    assert abs(geo["r_k"][-1] - 15.0) < 1e-6 and geo["r_k"][0] < 0.5
-    # the ring is tangent to the drum's outer layer at A = (a_x - r_L, a_y, a_z)
+    assert 0.3 < rg["r_L"][0] < 0.33 and abs(rg["r_L"][-1] - 0.2) < 1e-9
+    assert abs(rg["r_k"][-1] - 15.0) < 1e-6 and rg["r_k"][0] < 0.5
+    # the ring is tangent inside to the drum's outer layer at A = (a_x - r_L, a_y, a_z): its
+    # centre is (a_x - r_L + r_k, a_y, a_z) in the x-z plane of the drum centre
     for k in (0, len(geo["rows"]) // 2, len(geo["rows"]) - 1):
-        centre = np.array([d[0] - geo["r_L"][k] + geo["r_k"][k], d[1], d[2]])
-        a = centre + geo["r_k"][k] * np.array([-1.0, 0.0, 0.0])
-        np.testing.assert_allclose(a, [d[0] - geo["r_L"][k], d[1], d[2]], atol=1e-12)
+        centre = np.array([d[0] - rg["r_L"][k] + rg["r_k"][k], d[1], d[2]])
+        np.testing.assert_allclose(rg["ring_centre"][k], centre, atol=1e-9 * max(1.0, rg["r_k"][k]))
     # rotations are proper; the bus box has the carrier's principal moments
     r = geo["R"]
     assert np.allclose(np.einsum("nji,njk->nik", r, r), np.eye(3), atol=1e-9)
@@ -444,6 +468,8 @@ def test_drawn_ring_touches_the_drum_and_turns_with_the_body(paper_dop853: dd.Re
     ring passes through the drum's outer edge, and the drum centre is R(Λ) D."""
     fig = report._view3d(paper_dop853)
     geo = report.spacecraft_geometry(paper_dop853)
+    rg = _ring_geometry(geo)
+    np.testing.assert_allclose(rg["r_L"], paper_dop853["antenna_rL_m"][geo["rows"]], rtol=1e-12)
     names = [t.get("name") for t in fig["data"]]
     scenes = [t.get("scene") for t in fig["data"]]
     i_drum = next(i for i, (n, s) in enumerate(zip(names, scenes, strict=True)) if s == "scene2" and "drum" in n)
@@ -454,8 +480,8 @@ def test_drawn_ring_touches_the_drum_and_turns_with_the_body(paper_dop853: dd.Re
         drum = np.stack([_decode(data[i_drum][c]) for c in "xyz"], axis=1).astype(float)
         ring = np.stack([_decode(data[i_ring][c]) for c in "xyz"], axis=1).astype(float)
         centre = drum[-2:].mean(axis=0)  # the two cap centres
-        np.testing.assert_allclose(centre, geo["R"][k] @ geo["drum_center"], atol=1e-5)
+        np.testing.assert_allclose(centre, geo["R"][k] @ rg["drum_center"][k], atol=1e-5)
         gap = np.linalg.norm(ring - centre, axis=1).min()
-        assert abs(gap - geo["r_L"][k]) < 1e-5, (k, gap, geo["r_L"][k])
+        assert abs(gap - rg["r_L"][k]) < 1e-5, (k, gap, rg["r_L"][k])
         radius = np.linalg.norm(ring - ring[:-1].mean(axis=0), axis=1)  # last point closes the circle
-        np.testing.assert_allclose(radius, geo["r_k"][k], rtol=2e-3)
+        np.testing.assert_allclose(radius, rg["r_k"][k], rtol=2e-3)

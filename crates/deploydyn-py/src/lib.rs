@@ -464,5 +464,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(quat_to_krylov, m)?)?;
     m.add("COLUMNS", COLUMNS.to_vec())?;
     m.add("DEFAULT_MAX_ROWS", deploydyn_core::scenario::DEFAULT_MAX_ROWS)?;
+    let titles = PyDict::new(m.py());
+    for (kind, title) in deploydyn_core::mass::kinds::KIND_TITLES {
+        titles.set_item(kind, title)?;
+    }
+    m.add("KIND_TITLES", titles)?;
     Ok(())
 }

@@ -53,7 +53,8 @@ def _bodies(result: Result) -> list[dict[str, Any]]:
 
 
 def _has_antenna_ring(result: Result) -> bool:
-    return any(b.get("name") == "antenna" and b.get("kind") == "ring" for b in _bodies(result))
+    """The run has the ring named ``antenna`` whose 0.1 columns (ψ, s, r_k) the figures show."""
+    return "antenna_psi_rad" in result and "antenna_rk_m" in result
 
 
 def gravity_gradient_on(result: Result) -> bool:
@@ -75,10 +76,13 @@ def _figure(nrows: int = 1, height: float = 4.2) -> tuple[Figure, Any]:
 def _title(result: Result, what: str) -> str:
     sc = result.scenario
     bodies = _bodies(result)
+    from .report import deployment_title
+
+    title = deployment_title(bodies)
     if not bodies:
         kind = "rigid body"
-    elif [b.get("kind") for b in bodies] == ["ring"]:
-        kind = "ring antenna"
+    elif title is not None:
+        kind = title
     else:
         kind = f"{len(bodies)} carried bod{'y' if len(bodies) == 1 else 'ies'}"
     name = (_scenario_dict(result).get("spacecraft") or {}).get("name")

@@ -12,28 +12,20 @@ momentum error and (gravity gradient on) of the libration figure 10, the carried
 run's warnings as a table, and the scenario as a table. A result without rows gives the page
 without the view and the figures, saying "no rows".
 
-Everything drawn is read from the run's own columns (no call back into the core): the system
-centre of mass C from ``rCx_m..rCz_m``, a ring's outer winding radius and ring radius from
-``<name>_rL_m``/``<name>_rk_m``, a boom's length, a panel's angle, a slide's distance from
-``<name>_<coordinate>``; the only formulas are those of drawing geometry.
+The carried bodies are drawn from what the core says: ``_core.body_sketch(scenario, t)`` returns
+each body's parts at the frame times (points and triangles in B about C1, from the kind's own
+``sketch`` in ``crates/deploydyn-core/src/mass/kinds/``, with the same laws and splines as its
+mass properties) and a role per part (drum, line, panel, solid, outline, point, diamond) that
+says how to show it; nothing here knows a kind. The system centre of mass C comes from the
+``rCx_m..rCz_m`` columns. A body the core cannot rebuild (a table whose CSV has moved) is noted
+under the view.
 
 The 3D view has two scenes with equal axes, both in O axes (x along the velocity, y the orbit
 normal, z the zenith) and turning with the simulated attitude Λ (``p_O = R(Λ) p_B``):
 the whole spacecraft to scale with its origin at C (a 15 m ring dominates once deployed: that is
 the physics), and, with carried bodies, a close-up of the bus with its origin at the carrier
 centre of mass C1. The bus is drawn as the uniform box with the carrier's mass and principal
-moments of inertia. A ring body: its drum a cylinder along body y at ``drum_center_m`` with the
-current outer winding radius r_L, the ring a circle of the current radius r_k in the body x–z
-plane, centre ``(a_x − r_L + r_k, a_y, a_z)``, tangent to the drum. A boom: its drum (bare core
-radius) along ``drum_axis``, the boom a line from the root A = D + r_0 (d × a) along d with the
-current length, r_0 the bare core radius (the columns have no outer winding radius of a boom, so
-the root sits up to the wound thickness inside the real tape exit), the tip mass a marker. A hinged
-panel: the rectangle of ``size_m`` (width along the hinge axis, height along the stowed offset
-cm − hinge point) centred at its stowed centre of mass, turned about the hinge line by the current
-angle (a marker at the turned centre of mass without ``size_m``). A slide: a box of ``size_m``
-(length along the slide direction, the height both ways across) at cm + x(t) direction (a marker
-without ``size_m``). A table body: a marker at its tabulated first moment over its mass, S(t)/m,
-read from its CSV (noted under the view when the file cannot be read). The frames spread over the
+moments of inertia. The frames spread over the
 whole run; the view opens at the first frame at/after every body's end of deployment.
 """
 
@@ -42,6 +34,7 @@ from __future__ import annotations
 import base64
 import datetime as _dt
 import html
+import json
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -49,6 +42,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from ..config import scenario_bodies
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..results import Result
@@ -86,8 +81,19 @@ def _rigid(result: Result) -> bool:
 
 
 def _antenna_ring(result: Result) -> bool:
-    """True when the run has the ring named ``antenna`` (the 0.1 s, ψ, r_k columns describe it)."""
-    return any(b.get("name") == "antenna" and b.get("kind") == "ring" for b in scenario_bodies(_scenario_dict(result)))
+    """True when the run has the ring named ``antenna`` (the 0.1 s, ψ, r_k columns describe it):
+    the core wrote its columns."""
+    return "antenna_psi_rad" in result and "antenna_rk_m" in result
+
+
+def deployment_title(bodies: Sequence[Mapping[str, Any]]) -> str | None:
+    """What one carried body is called in titles (its kind's title from the core), or None for
+    none or several."""
+    from .. import _core
+
+    if len(bodies) != 1:
+        return None
+    return _core.KIND_TITLES.get(str(bodies[0].get("kind")))
 
 
 def _gravity_gradient(result: Result) -> bool:
@@ -173,46 +179,6 @@ def _box_mesh(dims: np.ndarray) -> tuple[np.ndarray, tuple[list[int], list[int],
     return v, (i, j, k)
 
 
-_DRUM_N = 28
-
-
-def _drum_mesh_faces() -> tuple[list[int], list[int], list[int]]:
-    n = _DRUM_N
-    i: list[int] = []
-    j: list[int] = []
-    k: list[int] = []
-    for a in range(n):
-        b = (a + 1) % n
-        # side: ring 0 (y-) vertices 0..n-1, ring 1 (y+) n..2n-1
-        i += [a, b]
-        j += [b, n + b]
-        k += [n + a, n + a]
-        # caps: centres 2n (y-) and 2n+1 (y+)
-        i += [2 * n, 2 * n + 1]
-        j += [b, n + a]
-        k += [a, n + b]
-    return i, j, k
-
-
-def _drum_vertices(center: np.ndarray, radius: float, width: float) -> np.ndarray:
-    th = np.linspace(0.0, 2.0 * np.pi, _DRUM_N, endpoint=False)
-    ring = np.stack([radius * np.cos(th), np.zeros_like(th), radius * np.sin(th)], axis=1)
-    lo = ring + center + [0.0, -0.5 * width, 0.0]
-    hi = ring + center + [0.0, 0.5 * width, 0.0]
-    caps = np.array([center + [0.0, -0.5 * width, 0.0], center + [0.0, 0.5 * width, 0.0]])
-    return np.concatenate([lo, hi, caps])
-
-
-_RING_N = 121
-
-
-def _ring_points(center: np.ndarray, radius: float) -> np.ndarray:
-    th = np.linspace(0.0, 2.0 * np.pi, _RING_N)
-    return np.stack(
-        [center[0] + radius * np.cos(th), np.full_like(th, center[1]), center[2] + radius * np.sin(th)], axis=1
-    )
-
-
 def _axes_lines(length: float) -> list[np.ndarray]:
     return [np.array([[0.0, 0.0, 0.0], length * e]) for e in np.eye(3)]
 
@@ -226,75 +192,6 @@ def _frame_rows(n: int, n_frames: int = N_FRAMES) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 # Carried bodies: the resolved list and the drawing geometry of each (read from the columns)
 # --------------------------------------------------------------------------------------------
-def scenario_bodies(sc: Mapping[str, Any]) -> list[dict[str, Any]]:
-    """The carried bodies of a resolved scenario dict, the ``[antenna]`` shorthand included as
-    the ring body named ``antenna`` (its columns are ``antenna_*``)."""
-    bodies = [dict(b) for b in (sc.get("bodies") or []) if isinstance(b, Mapping)]
-    ant = sc.get("antenna")
-    if isinstance(ant, Mapping) and not any(b.get("name") == "antenna" for b in bodies):
-        bodies.insert(0, {"name": "antenna", "kind": "ring", **ant})
-    return bodies
-
-
-def _unit(v: Any, default: Sequence[float]) -> np.ndarray:
-    a = np.asarray(v if v is not None else default, dtype=float)
-    n = float(np.linalg.norm(a))
-    return a / n if n > 0 else np.asarray(default, dtype=float)
-
-
-def _perpendicular(e: np.ndarray) -> np.ndarray:
-    """A unit vector perpendicular to the unit vector e."""
-    trial = np.eye(3)[int(np.argmin(np.abs(e)))]
-    p = trial - np.dot(trial, e) * e
-    return p / np.linalg.norm(p)
-
-
-def _rodrigues(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rotation matrices (n, 3, 3) about the unit ``axis`` by ``angle`` (n,) [rad]."""
-    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    c = np.cos(angle)[:, None, None]
-    s = np.sin(angle)[:, None, None]
-    return c * np.eye(3) + s * k + (1.0 - c) * np.outer(axis, axis)
-
-
-def _drum_vertices_axis(center: np.ndarray, axis: np.ndarray, radius: float, width: float) -> np.ndarray:
-    """Vertices of a drum of the given axis (same layout as :func:`_drum_vertices`)."""
-    u = _perpendicular(axis)
-    w = np.cross(axis, u)
-    th = np.linspace(0.0, 2.0 * np.pi, _DRUM_N, endpoint=False)
-    ring = radius * (np.cos(th)[:, None] * u + np.sin(th)[:, None] * w)
-    half = 0.5 * width * axis
-    caps = np.array([center - half, center + half])
-    return np.concatenate([ring + center - half, ring + center + half, caps])
-
-
-def _box_vertices(center: np.ndarray, frame: np.ndarray, dims: np.ndarray) -> np.ndarray:
-    """The 8 vertices of a box (layout of :func:`_box_mesh`) with edges ``dims`` along the rows of ``frame``."""
-    v, _ = _box_mesh(np.asarray(dims, dtype=float))
-    return center + v @ frame
-
-
-def _table_first_moment(body: Mapping[str, Any], t: np.ndarray) -> np.ndarray | None:
-    """S(t)/m of a table body (its centre of mass about C1, B axes) from its CSV, or None when the
-    file cannot be read. The rows are interpolated linearly and held outside the table."""
-    path = body.get("file")
-    mass = body.get("mass_kg")
-    if not path or not mass:
-        return None
-    try:
-        with open(os.fspath(path), encoding="utf-8") as fh:
-            lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
-        header = [h.strip() for h in lines[0].split(",")]
-        cols = [header.index(c) for c in ("t_s", "Sx_kgm", "Sy_kgm", "Sz_kgm")]
-        data = np.array([[float(x) for x in ln.split(",")] for ln in lines[1:]], dtype=float)
-        if data.ndim != 2 or len(data) == 0:
-            return None
-    except (OSError, ValueError, IndexError):
-        return None
-    tt = data[:, cols[0]]
-    return np.stack([np.interp(t, tt, data[:, c]) for c in cols[1:]], axis=1) / float(mass)
-
-
 def _part(
     name: str, kind: str, pts: np.ndarray, style: dict[str, Any], *, body: str, near: bool, faces: Any = None
 ) -> dict[str, Any]:
@@ -303,113 +200,48 @@ def _part(
     return {"name": name, "kind": kind, "pts": pts, "style": style, "body": body, "near": near, "faces": faces}
 
 
-def _body_parts(
-    body: Mapping[str, Any], result: Result, rows: np.ndarray, t: np.ndarray, color: str
-) -> tuple[list[dict[str, Any]], str | None]:
-    """The drawn parts of one carried body at the frames, and a note when it is not drawn (fully)."""
-    name = str(body.get("name", "?"))
-    kind = str(body.get("kind", "?"))
-    n = len(rows)
+#: How each role of a drawn part is shown: (plotly trace kind, style; "body" = the body's colour).
+_ROLE_STYLE: dict[str, tuple[str, dict[str, Any]]] = {
+    "drum": ("mesh3d", {"color": _DRUM_COLOR}),
+    "line": ("lines", {"color": "body", "width": "size"}),
+    "panel": ("mesh3d", {"color": "body", "opacity": 0.9}),
+    "solid": ("mesh3d", {"color": "body", "opacity": 0.9, "flatshading": True}),
+    "outline": ("lines", {"color": "#333333", "width": "size", "same_legend": True}),
+    "point": ("markers", {"color": "body", "size": "size"}),
+    "diamond": ("markers", {"color": "body", "size": "size", "symbol": "diamond"}),
+}
 
-    def col(suffix: str) -> np.ndarray | None:
-        c = f"{name}_{suffix}"
-        return np.asarray(result[c], dtype=float)[rows] if c in result else None
 
-    parts: list[dict[str, Any]] = []
+def body_drawings(result: Result, t: np.ndarray) -> tuple[list[dict[str, Any]], str | None]:
+    """Every carried body's parts at the times ``t`` from the core (``_core.body_sketch``), and a
+    note when the core cannot rebuild the scenario's bodies (then nothing is drawn)."""
+    from .. import _core
+    from ..errors import ConfigError
+
+    sc = _scenario_dict(result)
+    if not sc:
+        return [], None
+    try:
+        return list(_core.body_sketch(json.dumps(sc, allow_nan=False), [float(x) for x in t])), None
+    except ConfigError as e:
+        key = str(getattr(e, "key", ""))
+        parts = key.split(".")
+        who = parts[1] if len(parts) > 2 and parts[0] == "bodies" else "the carried bodies"
+        return [], f"{html.escape(who)}: {html.escape(str(e))}"
+
+
+def _parts_of(drawing: Mapping[str, Any], color: str) -> list[dict[str, Any]]:
+    """The drawn elements of one body (see :func:`_part`) from its core drawing."""
+    name = str(drawing["name"])
     label = html.escape(name)
-    if kind == "ring":
-        r_l, r_k = col("rL_m"), col("rk_m")
-        if r_l is None or r_k is None:
-            return [], f"{label}: no {label}_rL_m / {label}_rk_m columns, not drawn"
-        d = np.asarray(body["drum_center_m"], dtype=float)
-        width = float(body.get("tape_width_m") or 0.05)
-        drum = np.stack([_drum_vertices(d, float(r_l[k]), width) for k in range(n)])
-        ring = np.stack(
-            [_ring_points(np.array([d[0] - r_l[k] + r_k[k], d[1], d[2]]), float(r_k[k])) for k in range(n)]
-        )
-        parts.append(_part(f"{label} drum (tape still wound)", "mesh3d", drum, {"color": _DRUM_COLOR},
-                           body=name, near=True, faces=_drum_mesh_faces()))  # fmt: skip
-        parts.append(_part(f"{label} ring (deployed tape)", "lines", ring, {"color": color, "width": 5},
-                           body=name, near=False))  # fmt: skip
-        return parts, None
-    if kind == "boom":
-        length = col("length_m")
-        if length is None:
-            return [], f"{label}: no {label}_length_m column, not drawn"
-        d_c = np.asarray(body["drum_center_m"], dtype=float)
-        a = _unit(body.get("drum_axis"), (0.0, 1.0, 0.0))
-        dvec = _unit(body.get("boom_direction"), (0.0, 0.0, 1.0))
-        r0 = float(body.get("drum_core_radius_m") or 0.0)
-        root = d_c + r0 * np.cross(dvec, a)  # the bare core radius: there is no r_L column of a boom
-        width = float(body.get("tape_width_m") or 0.05)
-        drum = np.repeat(_drum_vertices_axis(d_c, a, max(r0, 1e-3), width)[None], n, axis=0)
-        line = np.stack([np.broadcast_to(root, (n, 3)), root + length[:, None] * dvec], axis=1)
-        parts.append(_part(f"{label} drum", "mesh3d", drum, {"color": _DRUM_COLOR}, body=name, near=True,
-                           faces=_drum_mesh_faces()))  # fmt: skip
-        parts.append(_part(f"{label} (boom)", "lines", line, {"color": color, "width": 7}, body=name, near=False))
-        if float(body.get("tip_mass_kg") or 0.0) > 0.0:
-            parts.append(_part(f"{label} tip mass", "markers", line[:, 1:2, :], {"color": color, "size": 7},
-                               body=name, near=False))  # fmt: skip
-        return parts, None
-    if kind == "hinge":
-        angle = col("angle_deg")
-        if angle is None:
-            return [], f"{label}: no {label}_angle_deg column, not drawn"
-        h = _unit(body.get("hinge_axis"), (0.0, 1.0, 0.0))
-        hp = np.asarray(body["hinge_point_m"], dtype=float)
-        cm = np.asarray(body["cm_m"], dtype=float)
-        rot = _rodrigues(h, np.radians(angle))
-        size = body.get("size_m")
-        if size:
-            u = cm - hp
-            u = u - np.dot(u, h) * h
-            un = float(np.linalg.norm(u))
-            u = u / un if un > 1e-12 else _perpendicular(h)
-            w, hh = (float(x) for x in size)
-            corners = np.array([cm + sw * 0.5 * w * h + sh * 0.5 * hh * u for sw, sh in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
-            pts = hp + np.einsum("nij,mj->nmi", rot, corners - hp)
-            parts.append(_part(f"{label} (hinged panel)", "mesh3d", pts, {"color": color, "opacity": 0.9},
-                               body=name, near=True, faces=([0, 0], [1, 2], [2, 3])))  # fmt: skip
-            outline = pts[:, [0, 1, 2, 3, 0], :]
-            parts.append(_part(f"{label} outline", "lines", outline, {"color": "#333333", "width": 2, "same_legend": True},
-                               body=name, near=True))  # fmt: skip
-            return parts, None
-        pts = hp + np.einsum("nij,j->ni", rot, cm - hp)[:, None, :]
-        parts.append(_part(f"{label} (hinged panel, centre of mass)", "markers", pts, {"color": color, "size": 8},
-                           body=name, near=True))  # fmt: skip
-        return parts, None
-    if kind == "slide":
-        cm = np.asarray(body["cm_m"], dtype=float)
-        e = _unit(body.get("direction"), (1.0, 0.0, 0.0))
-        x = col("distance_m")
-        if x is None:
-            prog = col("progress")
-            if prog is None:
-                return [], f"{label}: no {label}_distance_m column, not drawn"
-            x = prog * float(body.get("distance_m") or 0.0)
-        centre = cm + x[:, None] * e
-        size = body.get("size_m")
-        if size:
-            w, hh = (float(v) for v in size)
-            p = _perpendicular(e)
-            frame = np.stack([e, p, np.cross(e, p)])
-            dims = np.array([w, hh, hh])
-            pts = np.stack([_box_vertices(centre[k], frame, dims) for k in range(n)])
-            _, faces = _box_mesh(dims)
-            parts.append(_part(f"{label} (slide)", "mesh3d", pts, {"color": color, "opacity": 0.9, "flatshading": True},
-                               body=name, near=True, faces=faces))  # fmt: skip
-        else:
-            parts.append(_part(f"{label} (slide, centre of mass)", "markers", centre[:, None, :],
-                               {"color": color, "size": 8}, body=name, near=True))  # fmt: skip
-        return parts, None
-    if kind == "table":
-        c = _table_first_moment(body, t)
-        if c is None:
-            return [], f"{label}: table body, its file could not be read: not drawn"
-        parts.append(_part(f"{label} (table body, centre of mass S/m)", "markers", c[:, None, :],
-                           {"color": color, "size": 7, "symbol": "diamond"}, body=name, near=False))  # fmt: skip
-        return parts, None
-    return [], f"{label}: kind {html.escape(kind)} is not drawn"
+    out = []
+    for p in drawing["parts"]:
+        kind, style = _ROLE_STYLE[str(p["role"])]
+        st = {k: (color if v == "body" else float(p["size"]) if v == "size" else v) for k, v in style.items()}
+        faces = tuple(list(c) for c in zip(*p["faces"], strict=True)) if p["faces"] else None
+        pts = np.asarray(p["points"], dtype=float)
+        out.append(_part(f"{label} {p['label']}", kind, pts, st, body=name, near=bool(p["near"]), faces=faces))
+    return out
 
 
 def _open_frame(result: Result, t: np.ndarray) -> int:
@@ -427,15 +259,15 @@ def _open_frame(result: Result, t: np.ndarray) -> int:
 
 
 def spacecraft_geometry(result: Result, n_frames: int = N_FRAMES) -> dict[str, Any]:
-    """Body-frame geometry and attitude at the animation frames, read from the result's columns
-    (no call into the core).
+    """Body-frame geometry and attitude at the animation frames: the attitude and the centre of
+    mass from the result's columns, the carried bodies from the core's sketch of each kind
+    (:func:`body_drawings`).
 
     Returns a dict with ``rows`` (result row of each frame), ``t``, ``R`` (n, 3, 3) = R(Λ),
     ``box_dims``, ``r_c`` (n, 3) system centre of mass in B about C1 (the ``rCx_m..rCz_m``
     columns; zero when absent), ``parts`` (the drawn elements of the carried bodies, points in B
     about C1, see :func:`_part`), ``notes`` (bodies not drawn, and why), ``open`` (index of the
-    frame the view opens at), ``name`` (the spacecraft's) and ``antenna`` (bool) with, for the
-    ring named ``antenna``, ``drum_center``, ``tape_width``, ``r_L`` and ``r_k`` (n,) [m].
+    frame the view opens at) and ``name`` (the spacecraft's).
     """
     from ..results import dcm_from_quat
 
@@ -454,25 +286,16 @@ def spacecraft_geometry(result: Result, n_frames: int = N_FRAMES) -> dict[str, A
         "R": dcm_from_quat(lam),
         "box_dims": _bus_box_dims(sc),
         "r_c": r_c,
-        "antenna": False,
         "parts": [],
         "notes": [],
         "open": _open_frame(result, t),
         "name": str((sc.get("spacecraft") or {}).get("name") or ""),
     }
-    for i, body in enumerate(scenario_bodies(sc)):
-        parts, note = _body_parts(body, result, rows, t, _BODY_COLORS[i % len(_BODY_COLORS)])
-        geo["parts"] += parts
-        if note:
-            geo["notes"].append(note)
-        if body.get("name") == "antenna" and body.get("kind") == "ring" and parts:
-            geo.update(
-                antenna=True,
-                drum_center=np.asarray(body["drum_center_m"], dtype=float),
-                tape_width=float(body["tape_width_m"]),
-                r_L=np.asarray(result["antenna_rL_m"], dtype=float)[rows],
-                r_k=np.asarray(result["antenna_rk_m"], dtype=float)[rows],
-            )
+    drawings, note = body_drawings(result, t)
+    for i, drawing in enumerate(drawings):
+        geo["parts"] += _parts_of(drawing, _BODY_COLORS[i % len(_BODY_COLORS)])
+    if note:
+        geo["notes"].append(note)
     return geo
 
 
@@ -976,10 +799,11 @@ def report_html(result: Result, *, wall_s: float | None = None) -> str:
     sc = _scenario_dict(result)
     bodies = scenario_bodies(sc)
     rigid = not bodies
+    title = deployment_title(bodies)
     if rigid:
         kind = "rigid body"
-    elif [b.get("kind") for b in bodies] == ["ring"]:
-        kind = "ring antenna deployment"
+    elif title is not None:
+        kind = f"{title} deployment"
     else:
         kind = "deployment of " + ", ".join(str(b.get("name")) for b in bodies)
     craft = str((sc.get("spacecraft") or {}).get("name") or "")

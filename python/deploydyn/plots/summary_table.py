@@ -14,6 +14,8 @@ import os
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from .. import _core
+
 __all__ = ["format_summary", "KNOWN_FILES"]
 
 #: Result files listed when present, in this order (other files follow alphabetically).
@@ -62,10 +64,11 @@ def format_summary(summary: Mapping[str, Any], out_dir: str | os.PathLike[str] |
     elif _is_num(sim.get("rtol")):
         method += f" rtol={float(sim['rtol']):g}"
     n_bodies = len(scen.get("bodies") or []) + (scen.get("antenna") is not None)
+    ran: Mapping[str, Any] = s["bodies"] if isinstance(s.get("bodies"), Mapping) else {}
+    kinds = [b.get("kind") for b in ran.values() if isinstance(b, Mapping)]
+    title = _core.KIND_TITLES.get(str(kinds[0])) if len(kinds) == 1 == n_bodies else None
     kind = (
-        ("rigid body" if n_bodies == 0 else "ring antenna" if scen.get("antenna") is not None and n_bodies == 1 else f"{n_bodies} carried bodies")
-        if scen
-        else "scenario unknown"
+        ("rigid body" if n_bodies == 0 else title if title else f"{n_bodies} carried bodies") if scen else "scenario unknown"
     )
     t_end = final.get("t_s") if _is_num(final.get("t_s")) else sim.get("t_end_s")
     status = str(s.get("status", "?"))

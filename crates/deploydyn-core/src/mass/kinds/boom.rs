@@ -403,6 +403,9 @@ impl CarriedBody for TapeBoom {
 
 // ---- the scenario side: `kind = "boom"` ---------------------------------------------------
 
+/// What the kind is called in titles ("a tape boom deployment").
+pub const TITLE: &str = "tape boom";
+
 /// `kind = "boom"`: a tape drum feeding a straight boom.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

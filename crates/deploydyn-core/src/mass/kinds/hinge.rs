@@ -135,6 +135,9 @@ impl CarriedBody for Hinge {
 
 // ---- the scenario side: `kind = "hinge"` --------------------------------------------------
 
+/// What the kind is called in titles ("a hinged panel deployment").
+pub const TITLE: &str = "hinged panel";
+
 /// `kind = "hinge"`: a rigid body turned about a hinge line.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

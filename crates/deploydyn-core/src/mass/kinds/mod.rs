@@ -5,13 +5,13 @@
 //! it uses), every rule (`build`: checks with the real key path, then the provider), the
 //! provider (its mass properties with exact derivatives) and its drawing (`sketch`).
 //!
-//! [`kinds!`] below is the list: one line per kind gives its name (written once), its variant,
+//! The `kinds!` invocation below is the list: one line per kind gives its name (written once), its variant,
 //! its module, its spec and its provider. From it come the [`BodySpec`] enum of `[[bodies]]`
 //! (tagged by `kind`), the [`Body`] enum of providers (a static `match` in the integrator's loop,
 //! no virtual call), the dispatch, [`KIND_NAMES`] and [`KIND_KEYS`].
 //!
-//! Adding a kind: a file here with `NAME`-free `Spec`, `KEYS`, `build`, the provider implementing
-//! [`CarriedBody`] (with `sketch`), and one line in [`kinds!`].
+//! Adding a kind: a file here with its `…Spec`, `KEYS`, `TITLE`, `build`, the provider
+//! implementing [`CarriedBody`] (with `sketch`), and one line in `kinds!`.
 
 pub mod boom;
 pub mod hinge;
@@ -87,6 +87,9 @@ macro_rules! kinds {
 
         /// The kind names, in the order of the list.
         pub const KIND_NAMES: &[&str] = &[$($name),+];
+
+        /// Each kind's name in titles (`ring` → "ring antenna"), in the order of the list.
+        pub const KIND_TITLES: &[(&str, &str)] = &[$(($name, $module::TITLE)),+];
 
         /// Each kind's schema rows (its groups of [`KeyDoc`]s), in the order of the list.
         pub const KIND_KEYS: &[(&str, &[&[KeyDoc]])] = &[$(($name, $module::KEYS)),+];

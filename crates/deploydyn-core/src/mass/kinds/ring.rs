@@ -312,6 +312,9 @@ impl CarriedBody for RingAntenna {
 
 // ---- the scenario side: `kind = "ring"` and the `[antenna]` + `[deployment]` shorthand -----
 
+/// What the kind is called in titles ("a ring antenna deployment").
+pub const TITLE: &str = "ring antenna";
+
 /// `kind = "ring"`: the paper's ring antenna, its drum axis along B's y axis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -105,6 +105,9 @@ impl CarriedBody for Slide {
 
 // ---- the scenario side: `kind = "slide"` --------------------------------------------------
 
+/// What the kind is called in titles ("a sliding body deployment").
+pub const TITLE: &str = "sliding body";
+
 /// `kind = "slide"`: a rigid body translated along a line.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -231,6 +231,9 @@ impl CarriedBody for TableBody {
 
 // ---- the scenario side: `kind = "table"` --------------------------------------------------
 
+/// What the kind is called in titles ("a tabulated body deployment").
+pub const TITLE: &str = "tabulated body";
+
 /// `kind = "table"`: mass properties about C1 from a CSV table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
