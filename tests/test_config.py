@@ -6,6 +6,7 @@ import json
 import math
 import pickle
 import tomllib
+from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -411,3 +412,27 @@ def test_extreme_drum_geometry_is_either_refused_or_accepted_by_both(paper, th, 
         assert e.key.startswith("antenna.")
         return
     _core.validate(sc.to_json())
+
+
+def test_a_scenario_is_checked_by_the_core_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Making a Scenario checks it in the core once; its warnings and the row-limit check reuse
+    that (the core is asked again only for a row limit the scenario exceeds, for its message)."""
+    from deploydyn import config
+
+    calls: list[int] = []
+    real = config._core.validate
+
+    def counting(spec_json: str, max_rows: int) -> list[str]:
+        calls.append(max_rows)
+        return real(spec_json, max_rows)
+
+    monkeypatch.setattr(config._core, "validate", counting)
+    path = Path(__file__).resolve().parents[1] / "examples" / "panels_then_ring.toml"
+    sc = dd.Scenario.from_toml(path)
+    assert len(calls) == 1
+    sc.check_limits()
+    assert sc.warnings == [] and sc.warnings == []
+    assert len(calls) == 1
+    with pytest.raises(dd.ConfigError, match="more than the limit of 10 rows"):
+        sc.check_limits(10)
+    assert len(calls) == 2

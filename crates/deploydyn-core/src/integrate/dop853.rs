@@ -514,6 +514,11 @@ fn check_breakpoints<E>(breakpoints: &[f64]) -> Result<(), SolveError<E>> {
 /// `opts.max_steps` attempts give [`SolveError::MaxSteps`]; a non-finite accepted state or
 /// derivative gives [`SolveError::NonFinite`]. A non-finite stage or error estimate only rejects
 /// the step and shrinks it.
+///
+/// Longer than the crate's ~80-line guide on purpose: it is one step loop (stage evaluation,
+/// error norm, step-size controller, breakpoint landing, dense output to the requested times)
+/// whose state is shared by every part; split into functions it would pass a dozen mutable
+/// values between them and hide the algorithm's order.
 pub fn dop853<const N: usize, S, F>(
     sys: &mut S,
     y0: [f64; N],

@@ -66,6 +66,50 @@ pub(crate) fn read_csv_table(
     let (hline, header) =
         lines.next().ok_or_else(|| CoreError::config(key, &file, "has no header line", allowed_cols()))?;
     let header: Vec<&str> = header.split(',').map(str::trim).collect();
+    let (slots, seen) = header_slots(key, &file, hline, &header, required, optional, &allowed_cols)?;
+    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); seen.len()];
+    let mut row_lines = Vec::new();
+    let t_slot = header.iter().position(|n| *n == "t_s").map(|i| slots[i]);
+    for (ln, line) in lines {
+        parse_row(key, &file, ln, line, &header, &slots, &mut cols)?;
+        if let Some(ts) = t_slot {
+            let c = &cols[ts];
+            if c.len() >= 2 && c[c.len() - 1] <= c[c.len() - 2] {
+                return Err(CoreError::config(
+                    key,
+                    c[c.len() - 1],
+                    format!("t_s does not increase in {file} line {ln} (previous row {})", c[c.len() - 2]),
+                    "strictly increasing t_s",
+                ));
+            }
+        }
+        row_lines.push(ln);
+    }
+    if row_lines.is_empty() {
+        return Err(CoreError::config(key, &file, "has no data rows", "at least one row"));
+    }
+    let mut names = Vec::new();
+    let mut columns = Vec::new();
+    for (s, col) in cols.into_iter().enumerate() {
+        if seen[s] {
+            names.push(if s < required.len() { required[s] } else { optional[s - required.len()] }.to_string());
+            columns.push(col);
+        }
+    }
+    Ok(CsvTable { names, columns, lines: row_lines })
+}
+
+/// The output slot of every header column, and which slots the header fills; errors for a
+/// duplicate, an unknown or a missing column.
+fn header_slots(
+    key: &str,
+    file: &str,
+    hline: usize,
+    header: &[&str],
+    required: &[&str],
+    optional: &[&str],
+    allowed_cols: &dyn Fn() -> String,
+) -> Result<(Vec<usize>, Vec<bool>), CoreError> {
     // Map every file column to its output slot.
     let slot_of_name = |name: &str| -> Option<usize> {
         if let Some(i) = required.iter().position(|r| *r == name) {
@@ -76,7 +120,7 @@ pub(crate) fn read_csv_table(
     let mut slots = Vec::with_capacity(header.len());
     let mut seen = vec![false; required.len() + optional.len()];
     let mut unknown = Vec::new();
-    for name in &header {
+    for name in header {
         match slot_of_name(name) {
             Some(s) if seen[s] => {
                 return Err(CoreError::config(
@@ -110,68 +154,53 @@ pub(crate) fn read_csv_table(
             allowed_cols(),
         ));
     }
-    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); seen.len()];
-    let mut row_lines = Vec::new();
-    let t_slot = header.iter().position(|n| *n == "t_s").map(|i| slots[i]);
-    for (ln, line) in lines {
-        let mut n_fields = 0;
-        for (j, field) in line.split(',').enumerate() {
-            n_fields += 1;
-            if j >= slots.len() {
-                continue;
-            }
-            let f = field.trim();
-            let x: f64 = f.parse().map_err(|_| {
-                CoreError::config(
-                    key,
-                    f,
-                    format!("is not a number in {file} line {ln}, column {}", header[j]),
-                    "finite numbers",
-                )
-            })?;
-            if !x.is_finite() {
-                return Err(CoreError::config(
-                    key,
-                    f,
-                    format!("is not finite in {file} line {ln}, column {}", header[j]),
-                    "finite numbers",
-                ));
-            }
-            cols[slots[j]].push(x);
+    Ok((slots, seen))
+}
+
+/// Parse one data line into the columns (finite numbers, one field per header column).
+fn parse_row(
+    key: &str,
+    file: &str,
+    ln: usize,
+    line: &str,
+    header: &[&str],
+    slots: &[usize],
+    cols: &mut [Vec<f64>],
+) -> Result<(), CoreError> {
+    let mut n_fields = 0;
+    for (j, field) in line.split(',').enumerate() {
+        n_fields += 1;
+        if j >= slots.len() {
+            continue;
         }
-        if n_fields != slots.len() {
+        let f = field.trim();
+        let x: f64 = f.parse().map_err(|_| {
+            CoreError::config(
+                key,
+                f,
+                format!("is not a number in {file} line {ln}, column {}", header[j]),
+                "finite numbers",
+            )
+        })?;
+        if !x.is_finite() {
             return Err(CoreError::config(
                 key,
-                n_fields,
-                format!("fields in {file} line {ln}, expected {}", slots.len()),
-                "one field per header column",
+                f,
+                format!("is not finite in {file} line {ln}, column {}", header[j]),
+                "finite numbers",
             ));
         }
-        if let Some(ts) = t_slot {
-            let c = &cols[ts];
-            if c.len() >= 2 && c[c.len() - 1] <= c[c.len() - 2] {
-                return Err(CoreError::config(
-                    key,
-                    c[c.len() - 1],
-                    format!("t_s does not increase in {file} line {ln} (previous row {})", c[c.len() - 2]),
-                    "strictly increasing t_s",
-                ));
-            }
-        }
-        row_lines.push(ln);
+        cols[slots[j]].push(x);
     }
-    if row_lines.is_empty() {
-        return Err(CoreError::config(key, &file, "has no data rows", "at least one row"));
+    if n_fields != slots.len() {
+        return Err(CoreError::config(
+            key,
+            n_fields,
+            format!("fields in {file} line {ln}, expected {}", slots.len()),
+            "one field per header column",
+        ));
     }
-    let mut names = Vec::new();
-    let mut columns = Vec::new();
-    for (s, col) in cols.into_iter().enumerate() {
-        if seen[s] {
-            names.push(if s < required.len() { required[s] } else { optional[s - required.len()] }.to_string());
-            columns.push(col);
-        }
-    }
-    Ok(CsvTable { names, columns, lines: row_lines })
+    Ok(())
 }
 
 #[cfg(test)]

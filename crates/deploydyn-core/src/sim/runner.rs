@@ -64,25 +64,8 @@ pub fn run_with(
     let mut obs = Observer::new(spec, &bodies, opts, columns.len(), times.len())?;
     let breakpoints: Vec<f64> = bodies.breakpoints_s().into_iter().filter(|&b| b > 0.0 && b < s.t_end_s).collect();
     let start = Instant::now();
-    // One ring alone (the paper's case) runs with the ring itself as the provider: the same
-    // arithmetic as through the list, with the list's dispatch and copies compiled away.
-    let single_ring = match bodies.items.as_slice() {
-        [only] => match &only.body {
-            crate::mass::bodies::Body::Ring(r) => Some(r.clone()),
-            _ => None,
-        },
-        _ => None,
-    };
-    let (result, props_evals) = match single_ring {
-        Some(ring) => {
-            let sys = AttitudeDynamics::new(spec.carrier(), ring, orbit, s.norm_gain_per_s);
-            solve(sys, torques, opts, with_impulse, y0, method, s, &times, &breakpoints, &mut obs)
-        }
-        None => {
-            let sys = AttitudeDynamics::new(spec.carrier(), bodies, orbit, s.norm_gain_per_s);
-            solve(sys, torques, opts, with_impulse, y0, method, s, &times, &breakpoints, &mut obs)
-        }
-    };
+    let (result, props_evals) =
+        integrate_bodies(spec, bodies, torques, opts, with_impulse, y0, &times, &breakpoints, &mut obs);
     let engine_wall_s = start.elapsed().as_secs_f64();
     if let Err(e) = &result {
         if is_cancel(e) {
@@ -134,6 +117,41 @@ pub fn run_with(
         data: obs.data,
         massprops: obs.massprops.unwrap_or_default(),
     })
+}
+
+/// Integrate `spec` with its `bodies` (see [`solve`]). One ring alone (the paper's case) runs
+/// with the ring itself as the provider: the same arithmetic as through the list, with the
+/// list's dispatch and copies compiled away.
+#[allow(clippy::too_many_arguments)]
+fn integrate_bodies(
+    spec: &ScenarioSpec,
+    bodies: Bodies,
+    torques: Vec<TorqueTerm>,
+    opts: &RunOptions,
+    with_impulse: bool,
+    y0: [f64; STATE_DIM],
+    times: &[f64],
+    breakpoints: &[f64],
+    obs: &mut Observer,
+) -> (Result<SolveStats, SolveError<CoreError>>, u64) {
+    let (orbit, s, method) = (spec.orbit(), &spec.simulation, spec.simulation.method);
+    let single_ring = match bodies.items.as_slice() {
+        [only] => match &only.body {
+            crate::mass::bodies::Body::Ring(r) => Some(r.clone()),
+            _ => None,
+        },
+        _ => None,
+    };
+    match single_ring {
+        Some(ring) => {
+            let sys = AttitudeDynamics::new(spec.carrier(), ring, orbit, s.norm_gain_per_s);
+            solve(sys, torques, opts, with_impulse, y0, method, s, times, breakpoints, obs)
+        }
+        None => {
+            let sys = AttitudeDynamics::new(spec.carrier(), bodies, orbit, s.norm_gain_per_s);
+            solve(sys, torques, opts, with_impulse, y0, method, s, times, breakpoints, obs)
+        }
+    }
 }
 
 /// The output columns: the 0.1 columns, the centre of mass, each body's, the gravity gradient's.

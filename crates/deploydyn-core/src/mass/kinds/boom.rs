@@ -1,5 +1,5 @@
 //! A straight boom formed from tape paid out of a drum (a STEM or tape gravity-gradient boom;
-//! MODEL-NOTES "Carried bodies", **boom**).
+//! docs/model.md, "Carried bodies", boom).
 //!
 //! The drum (centre D, unit axis a) carries the tape wound as the ring's Archimedean spiral
 //! ([`crate::mass::tape`]) in the plane ⊥ a through D and turns by ψ about +a. The boom leaves the outer
@@ -1016,7 +1016,7 @@ mod tests {
 
     /// With a = y, d = z (n = −x) the wound part (hollow cylinder, drum spin, spiral term) is the
     /// ring's drum tape: eq. 12's m_dl terms and eq. 23's drum terms with the spiral momentum
-    /// μṡ r_L (0, −a_z, a_y) (MODEL-NOTES; mass/ring.rs), values and derivatives.
+    /// μṡ r_L (0, −a_z, a_y) (docs/model.md; mass/kinds/ring.rs), values and derivatives.
     #[test]
     fn wound_part_reduces_to_the_ring_drum_tape_for_a_y_d_z() {
         let b = ring_like();

@@ -1,4 +1,4 @@
-//! A rigid body turned about a hinge line (MODEL-NOTES "Carried bodies", hinge).
+//! A rigid body turned about a hinge line (docs/model.md, "Carried bodies", hinge).
 //!
 //! Body: mass m, centre of mass `c0` and inertia `I0` about its own centre of mass (B axes) in the
 //! stowed pose. Hinge point H, unit axis e, hinge angle `θ(t) = law.coordinate(t, angle)`. With

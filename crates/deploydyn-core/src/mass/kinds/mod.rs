@@ -13,12 +13,6 @@
 //! Adding a kind: a file here with its `…Spec`, `KEYS`, `TITLE`, `build`, the provider
 //! implementing [`CarriedBody`] (with `sketch`), and one line in `kinds!`.
 
-pub mod boom;
-pub mod hinge;
-pub mod ring;
-pub mod slide;
-pub mod table;
-
 use super::ctx::Ctx;
 use super::law::Law;
 use super::sketch::Primitive;
@@ -64,9 +58,12 @@ pub const COMMON_KEYS: &[KeyDoc] = &[
     k("bodies.*.kind", Enum, "", "kind of carried body").choices(KIND_NAMES).req(),
 ];
 
-/// The list of kinds. Each line: `Variant("name") => module::Spec -> Provider`.
+/// The list of kinds. Each line: `Variant("name") => module::Spec -> Provider`; the module
+/// (`<module>.rs` beside this file) is declared here too, so a kind is its file and its line.
 macro_rules! kinds {
     ($( $(#[$doc:meta])* $variant:ident($name:literal) => $module:ident :: $spec:ident -> $body:ident ),+ $(,)?) => {
+        $( pub mod $module; )+
+
         /// One `[[bodies]]` entry, tagged by `kind`.
         #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
         #[serde(tag = "kind")]

@@ -1,4 +1,4 @@
-//! Ring antenna unwound from a tape drum (MODEL-NOTES "Ring antenna deployed from a tape drum").
+//! Ring antenna unwound from a tape drum (docs/model.md, "The ring-antenna deployer").
 //!
 //! Tape: linear density μ, thickness δ, width b; `κ = δ/(2π)`. The wound tape is the Archimedean
 //! spiral `ρ = κφ` on a drum of core radius r0 centred at D with its axis along B's y axis; the

@@ -1,4 +1,4 @@
-//! A rigid body translated along a line (MODEL-NOTES "Carried bodies", slide).
+//! A rigid body translated along a line (docs/model.md, "Carried bodies", slide).
 //!
 //! `q(t) = law.coordinate(t, distance)`, `c = c0 + q d` (d unit), `ċ = q̇ d`, `c̈ = q̈ d`; the body
 //! does not turn, so its own inertia I is constant: `S = m c`, `Θ = I + m(|c|²E − ccᵀ)`,

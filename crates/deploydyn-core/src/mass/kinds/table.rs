@@ -1,4 +1,4 @@
-//! A carried body whose mass properties the user tabulates (MODEL-NOTES "Carried bodies", table).
+//! A carried body whose mass properties the user tabulates (docs/model.md, "Carried bodies", table).
 //!
 //! At sample times `t_i` the user gives, about C1 in B: the first moment S, the inertia tensor
 //! Θ^{C1} (six entries; off-diagonals are tensor entries −Σ m x y) and the relative angular
