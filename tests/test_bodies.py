@@ -92,3 +92,37 @@ def test_body_input_errors_name_the_body_key(body, key, fragment):
         dd.Scenario.from_toml_str('[[bodies]]\nname = "b"\n' + body)
     assert info.value.key == key, str(info.value)
     assert fragment in str(info.value)
+
+
+def test_a_body_name_that_repeats_a_column_is_refused():
+    """B5 (0.2 robustness report): a hinge named ``zenith`` under gravity gradient would write a
+    second ``zenith_angle_deg`` (CSV unreadable by name, NetCDF losing it, Parquet unreadable)."""
+    sc = dd.Scenario.from_toml(EXAMPLES / "panels_then_ring.toml")
+    body = dict(sc.to_dict()["bodies"][0], name="zenith")
+    with pytest.raises(dd.ConfigError, match=r"bodies\.zenith\.name: 'zenith' gives the column zenith_angle_deg"):
+        dd.Scenario.from_dict({**sc.to_dict(), "bodies": [body], "torque": {"gravity_gradient": True}})
+    ok = dd.Scenario.from_dict({**sc.to_dict(), "bodies": [body], "torque": {"gravity_gradient": False}})
+    assert ok.to_dict()["bodies"][0]["name"] == "zenith"
+
+
+@pytest.mark.parametrize("target", ["/etc/passwd", "/dev/zero", "fifo"])
+def test_a_table_file_must_be_a_regular_file_and_is_never_echoed(tmp_path, target):
+    """B10/B12 (0.2 robustness report): a table path may name any file; only regular files are
+    read (a FIFO or /dev/zero is refused at once instead of hanging), and no content reaches
+    the message."""
+    import os
+
+    if target == "fifo":
+        target = str(tmp_path / "table.csv")
+        os.mkfifo(target)
+    elif not os.path.exists(target):
+        pytest.skip(f"{target} does not exist here")
+    sc = dd.Scenario.from_toml(EXAMPLES / "table_truss.toml")
+    with pytest.raises(dd.ConfigError) as info:
+        sc.with_changes({"bodies.truss.file": target})
+    text = str(info.value)
+    assert text.startswith("bodies.truss.file:"), text
+    if target == "/etc/passwd":
+        assert "unknown columns" in text and "root" not in text and "/bin/" not in text, text
+    else:
+        assert "is not a regular file" in text, text

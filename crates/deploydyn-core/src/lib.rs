@@ -32,7 +32,7 @@
 //! [`error`] (errors, value formatters) → [`keys`] (the schema row type) → [`math`] (jets,
 //! quaternions, Krylov angles) → [`mass`] (mass properties and their aggregation; the body kinds,
 //! one file each, in [`mass::kinds`], with their scenario structs, schema rows, rules, providers
-//! and drawings) → [`schema`] (the table of every key) → [`orbit`] → [`torque`] (torque terms,
+//! and drawings) → [`columns`] (the output column names) → [`schema`] (the table of every key) → [`orbit`] → [`torque`] (torque terms,
 //! gravity gradient, Jacobi integral) → [`dynamics`] (equations of motion); [`integrate`] knows
 //! only [`integrate::OdeSystem`]; [`scenario`] (the scenario, its checks) and [`sim`] (the run,
 //! its observer, summary and batches) wire them together.
@@ -41,6 +41,7 @@
 // `!(x > 0.0)` is how we reject NaN together with out-of-range values; keep it readable.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod columns;
 pub mod dynamics;
 pub mod error;
 pub mod integrate;

@@ -482,6 +482,7 @@ impl ScenarioSpec {
         self.check_steps()?;
         self.check_limits(max_rows)?;
         let bodies = self.bodies()?;
+        crate::columns::check_unique(&bodies, self.torque.gravity_gradient)?;
         let warnings = self.law_warnings(&bodies);
         Ok(Checked { warnings, bodies })
     }

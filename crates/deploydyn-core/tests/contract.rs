@@ -732,3 +732,26 @@ fn resting_bodies_sum_equals_the_body_by_body_sum() {
         assert!((fast.mass_kg - slow.mass_kg).abs() <= 1e-13 * slow.mass_kg);
     }
 }
+
+/// Column names are unique whatever the bodies are called (B5 of the 0.2 robustness report): a
+/// hinge named `zenith` writes `zenith_angle_deg`, which the gravity gradient also writes, so it
+/// is refused with its name under gravity gradient, and accepted without it.
+#[test]
+fn a_body_name_that_repeats_a_column_is_refused() {
+    let mut body = panel(septic(10.0, 20.0, 5.0));
+    body.name = "zenith".into();
+    let mut s = one_panel(BodySpec::Hinge(body));
+    s.torque.gravity_gradient = false;
+    assert!(s.validate().is_ok());
+    s.torque.gravity_gradient = true;
+    let e = s.validate().unwrap_err().to_string();
+    assert!(
+        e.starts_with("bodies.zenith.name: 'zenith' gives the column zenith_angle_deg, which the run already writes"),
+        "{e}"
+    );
+    let mut a = panel(septic(10.0, 20.0, 5.0));
+    a.name = "psi".into();
+    let mut s = one_panel(BodySpec::Hinge(a));
+    s.torque.gravity_gradient = true;
+    assert!(s.validate().is_ok(), "psi_progress and psi_angle_deg repeat nothing");
+}

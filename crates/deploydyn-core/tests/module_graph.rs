@@ -151,7 +151,8 @@ fn core_modules_have_no_circle() {
     assert_eq!(find_cycle(&g), None, "circle among the core's modules: {g:#?}");
     assert_eq!(find_cycle(&gm), None, "circle among the modules of mass: {gm:#?}");
     // The layers the crate documentation states, bottom up: nothing imports a module above it.
-    let order = ["error", "keys", "math", "mass", "schema", "orbit", "torque", "dynamics", "scenario", "sim"];
+    let order =
+        ["error", "keys", "math", "mass", "columns", "schema", "orbit", "torque", "dynamics", "scenario", "sim"];
     for (i, m) in order.iter().enumerate() {
         for dep in g.get(*m).into_iter().flatten() {
             if let Some(j) = order.iter().position(|x| x == dep) {

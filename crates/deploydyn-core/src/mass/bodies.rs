@@ -15,6 +15,20 @@ pub struct NamedBody {
     pub body: Body,
 }
 
+impl NamedBody {
+    /// The body's output columns: `<name>_progress`, `<name>_<coordinate>` and its extra ones.
+    pub fn columns(&self) -> Vec<String> {
+        let mut v = vec![format!("{}_progress", self.name)];
+        if let Some(c) = self.body.coordinate_name() {
+            v.push(format!("{}_{c}", self.name));
+        }
+        for c in self.body.extra_columns() {
+            v.push(format!("{}_{c}", self.name));
+        }
+        v
+    }
+}
+
 /// Every carried body of a scenario.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Bodies {
@@ -110,17 +124,7 @@ impl Bodies {
     }
     /// Output column names appended by the bodies: `<name>_progress` and `<name>_<coordinate>`.
     pub fn columns(&self) -> Vec<String> {
-        let mut v = vec![];
-        for b in &self.items {
-            v.push(format!("{}_progress", b.name));
-            if let Some(c) = b.body.coordinate_name() {
-                v.push(format!("{}_{c}", b.name));
-            }
-            for c in b.body.extra_columns() {
-                v.push(format!("{}_{c}", b.name));
-            }
-        }
-        v
+        self.items.iter().flat_map(NamedBody::columns).collect()
     }
 }
 

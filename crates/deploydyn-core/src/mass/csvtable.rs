@@ -52,8 +52,7 @@ pub(crate) fn read_csv_table(
     optional: &[&str],
 ) -> Result<CsvTable, CoreError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| CoreError::config(key, &file, format!("cannot be read ({e})"), "a readable CSV file"))?;
+    let text = read_regular_file(path, key, &file)?;
     let allowed_cols = || {
         let mut s = required.join(",");
         if !optional.is_empty() {
@@ -125,7 +124,7 @@ fn header_slots(
             Some(s) if seen[s] => {
                 return Err(CoreError::config(
                     key,
-                    name,
+                    shown(name),
                     format!("is a duplicate column in {file} line {hline}"),
                     allowed_cols(),
                 ))
@@ -140,7 +139,7 @@ fn header_slots(
     if !unknown.is_empty() {
         return Err(CoreError::config(
             key,
-            unknown.join(","),
+            unknown.iter().map(|u| shown(u)).collect::<Vec<_>>().join(","),
             format!("are unknown columns in {file} line {hline}"),
             allowed_cols(),
         ));
@@ -177,7 +176,7 @@ fn parse_row(
         let x: f64 = f.parse().map_err(|_| {
             CoreError::config(
                 key,
-                f,
+                shown(f),
                 format!("is not a number in {file} line {ln}, column {}", header[j]),
                 "finite numbers",
             )
@@ -185,7 +184,7 @@ fn parse_row(
         if !x.is_finite() {
             return Err(CoreError::config(
                 key,
-                f,
+                shown(f),
                 format!("is not finite in {file} line {ln}, column {}", header[j]),
                 "finite numbers",
             ));
@@ -201,6 +200,60 @@ fn parse_row(
         ));
     }
     Ok(())
+}
+
+/// Largest table file read [bytes] (64 MiB: a million rows of thirteen numbers fit).
+pub const MAX_TABLE_BYTES: u64 = 64 << 20;
+
+/// The text of a regular file of at most [`MAX_TABLE_BYTES`]: a FIFO, a device, a directory or a
+/// larger file is refused before it is read (a FIFO would block, `/dev/zero` would never end).
+fn read_regular_file(path: &Path, key: &str, file: &str) -> Result<String, CoreError> {
+    use std::io::Read;
+    let unreadable =
+        |e: std::io::Error| CoreError::config(key, file, format!("cannot be read ({e})"), "a readable CSV file");
+    let meta = std::fs::metadata(path).map_err(unreadable)?;
+    if !meta.is_file() {
+        return Err(CoreError::config(
+            key,
+            file,
+            "is not a regular file",
+            "a regular CSV file (not a FIFO, device or directory)",
+        ));
+    }
+    if meta.len() > MAX_TABLE_BYTES {
+        return Err(CoreError::config(
+            key,
+            file,
+            format!("is {} bytes, larger than the limit of {MAX_TABLE_BYTES} bytes", meta.len()),
+            format!("a CSV file of at most {MAX_TABLE_BYTES} bytes"),
+        ));
+    }
+    let mut text = String::new();
+    std::fs::File::open(path)
+        .map_err(unreadable)?
+        .take(MAX_TABLE_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(unreadable)?;
+    if text.len() as u64 > MAX_TABLE_BYTES {
+        return Err(CoreError::config(
+            key,
+            file,
+            "grew beyond the size limit while read",
+            "a CSV file that does not change",
+        ));
+    }
+    Ok(text)
+}
+
+/// A piece of the file as a message may show it: a short name or number as written, anything
+/// else by its length only (a table path can name any file: its content never reaches a message).
+fn shown(field: &str) -> String {
+    let ok = (1..=40).contains(&field.len()) && field.chars().all(|c| c.is_ascii_alphanumeric() || "_.+-".contains(c));
+    if ok {
+        field.to_string()
+    } else {
+        format!("(a field of {} characters, not shown)", field.chars().count())
+    }
 }
 
 #[cfg(test)]
@@ -247,5 +300,40 @@ mod tests {
         let e = err("empty.csv", "# nothing\n");
         assert!(e.contains("no header"), "{e}");
         println!("example message: {e}");
+    }
+
+    /// A table path can name any file: only regular files are read, under a size cap, and what
+    /// the file holds never appears in a message (B10, B12 of the 0.2 robustness report).
+    #[test]
+    fn special_and_secret_files_are_refused_without_echo() {
+        let secret = temp_file("shadow.csv", "root:$6$Zq1xVs$k3yH/secret+hash=:20228:0:99999:7:::\n");
+        let e = err_at(&secret);
+        assert!(e.contains("unknown columns") && !e.contains("root") && !e.contains("secret"), "{e}");
+        let e = err("field.csv", "t_s,progress\n0,$6$not/a+number=\n");
+        assert!(e.contains("not a number") && !e.contains("$6$"), "{e}");
+        let dir = std::env::temp_dir();
+        let e = err_at(&dir);
+        assert!(e.contains("is not a regular file"), "{e}");
+        #[cfg(unix)]
+        {
+            let e = err_at(Path::new("/dev/zero"));
+            assert!(e.contains("is not a regular file"), "{e}");
+            let fifo = dir.join(format!("deploydyn-fifo-{}", std::process::id()));
+            let _ = std::fs::remove_file(&fifo);
+            let made = std::process::Command::new("mkfifo").arg(&fifo).status().map(|s| s.success()).unwrap_or(false);
+            if made {
+                let e = err_at(&fifo); // returns at once: the FIFO is never opened
+                assert!(e.contains("is not a regular file"), "{e}");
+                let _ = std::fs::remove_file(&fifo);
+            }
+        }
+        let big = temp_file("big.csv", "");
+        std::fs::File::options().write(true).open(&big).unwrap().set_len(MAX_TABLE_BYTES + 1).unwrap();
+        let e = err_at(&big);
+        assert!(e.contains("larger than the limit"), "{e}");
+    }
+
+    fn err_at(p: &Path) -> String {
+        read_csv_columns(p, "law.file", &["t_s", "progress"], &[]).unwrap_err().to_string()
     }
 }

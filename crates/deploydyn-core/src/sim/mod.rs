@@ -7,81 +7,13 @@ mod observer;
 mod runner;
 pub mod summary;
 
+pub use crate::columns::{CM_COLUMNS, COLUMNS, GG_COLUMNS, MASSPROPS_COLUMNS, N_COLUMNS};
 pub use batch::{run_batch, run_batch_opts};
 pub use runner::{run, run_opts, run_with};
 pub use summary::{BodySummary, FinalState, Libration, RunStatus, Summary};
 
 use std::sync::atomic::{AtomicBool, AtomicU64};
 use std::sync::Arc;
-
-/// The first 27 column names of the output table (the 0.1 `timeseries.csv` contract; a run
-/// appends more, listed in [`RunOutput::columns`]).
-pub const COLUMNS: [&str; 27] = [
-    "t_s",
-    "q0",
-    "q1",
-    "q2",
-    "q3",
-    "roll_deg",
-    "pitch_deg",
-    "yaw_deg",
-    "wx_rad_s",
-    "wy_rad_s",
-    "wz_rad_s",
-    "psi_rad",
-    "s_m",
-    "rk_m",
-    "Jxx_kgm2",
-    "Jyy_kgm2",
-    "Jzz_kgm2",
-    "Jxy_kgm2",
-    "Jxz_kgm2",
-    "Jyz_kgm2",
-    "Krx_kgm2_s",
-    "Kry_kgm2_s",
-    "Krz_kgm2_s",
-    "KNx_kgm2_s",
-    "KNy_kgm2_s",
-    "KNz_kgm2_s",
-    "dKN_kgm2_s",
-];
-/// Number of base output columns.
-pub const N_COLUMNS: usize = COLUMNS.len();
-
-/// Columns appended after the 27 base columns on every run: the position of the system centre
-/// of mass C relative to C1 in B [m].
-pub const CM_COLUMNS: [&str; 3] = ["rCx_m", "rCy_m", "rCz_m"];
-/// Columns of the system mass-property table ([`RunOptions::massprops`]): mass, the centre of
-/// mass C relative to C1, Θ^C, dΘ^C/dt and K_r^C, dK_r^C/dt (B axes, derivatives taken in B),
-/// at the output times — a prescribed-inertia input for other simulators.
-pub const MASSPROPS_COLUMNS: [&str; 23] = [
-    "t_s",
-    "mass_kg",
-    "rCx_m",
-    "rCy_m",
-    "rCz_m",
-    "Jxx_kgm2",
-    "Jyy_kgm2",
-    "Jzz_kgm2",
-    "Jxy_kgm2",
-    "Jxz_kgm2",
-    "Jyz_kgm2",
-    "Jxx_dot_kgm2_s",
-    "Jyy_dot_kgm2_s",
-    "Jzz_dot_kgm2_s",
-    "Jxy_dot_kgm2_s",
-    "Jxz_dot_kgm2_s",
-    "Jyz_dot_kgm2_s",
-    "Krx_kgm2_s",
-    "Kry_kgm2_s",
-    "Krz_kgm2_s",
-    "Krx_dot_kgm2_s2",
-    "Kry_dot_kgm2_s2",
-    "Krz_dot_kgm2_s2",
-];
-
-/// Columns appended when the gravity-gradient torque is on.
-pub const GG_COLUMNS: [&str; 5] = ["Tgx_nm", "Tgy_nm", "Tgz_nm", "jacobi_j", "zenith_angle_deg"];
 
 /// Result of one run: the summary and (optionally) the output table, row-major.
 #[derive(Debug, Clone)]

@@ -2,7 +2,7 @@
 
 use super::observer::Observer;
 use super::summary::{coordinate_peaks, BodySummary, Libration, RunStatus, Summary};
-use super::{RunOptions, RunOutput, CM_COLUMNS, COLUMNS, GG_COLUMNS};
+use super::{RunOptions, RunOutput};
 use crate::dynamics::{AttitudeDynamics, GravityGradientOnly, STATE_DIM, STATE_DIM_IMPULSE};
 use crate::error::{fmt_g4, fmt_val, CoreError};
 use crate::integrate::dop853::{dop853, Dop853Options};
@@ -60,7 +60,7 @@ pub fn run_with(
     let y0 = AttitudeDynamics::new(spec.carrier(), crate::mass::NoBodies, orbit, s.norm_gain_per_s)
         .initial_state(krylov_to_quat(a[0], a[1], a[2]), Vector3::from(spec.initial.rate_rel_orbital_rad_s));
     let times = spec.output_times();
-    let columns = output_columns(spec, &bodies);
+    let columns = crate::columns::run_columns(&bodies, spec.torque.gravity_gradient);
     let mut obs = Observer::new(spec, &bodies, opts, columns.len(), times.len())?;
     let breakpoints: Vec<f64> = bodies.breakpoints_s().into_iter().filter(|&b| b > 0.0 && b < s.t_end_s).collect();
     let start = Instant::now();
@@ -152,17 +152,6 @@ fn integrate_bodies(
             solve(sys, torques, opts, with_impulse, y0, method, s, times, breakpoints, obs)
         }
     }
-}
-
-/// The output columns: the 0.1 columns, the centre of mass, each body's, the gravity gradient's.
-fn output_columns(spec: &ScenarioSpec, bodies: &Bodies) -> Vec<String> {
-    let mut columns: Vec<String> = COLUMNS.iter().map(|c| c.to_string()).collect();
-    columns.extend(CM_COLUMNS.iter().map(|c| c.to_string()));
-    columns.extend(bodies.columns());
-    if spec.torque.gravity_gradient {
-        columns.extend(GG_COLUMNS.iter().map(|c| c.to_string()));
-    }
-    columns
 }
 
 /// The solver's result as (statistics, status, message, time of the failure).
