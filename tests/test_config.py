@@ -436,3 +436,23 @@ def test_a_scenario_is_checked_by_the_core_once(monkeypatch: pytest.MonkeyPatch)
     with pytest.raises(dd.ConfigError, match="more than the limit of 10 rows"):
         sc.check_limits(10)
     assert len(calls) == 2
+
+
+def test_a_body_law_before_its_body_says_what_is_wrong(tmp_path: Path) -> None:
+    """A ``[bodies.law]`` written before any ``[[bodies]]`` makes TOML's "Cannot overwrite a
+    value" at the ``[[bodies]]`` line: the message says which table is out of place and why."""
+    p = tmp_path / "law_first.toml"
+    p.write_text('[bodies.law]\nshape = "septic"\n\n[[bodies]]\nname = "p"\nkind = "hinge"\n', encoding="utf-8")
+    with pytest.raises(dd.ConfigError) as info:
+        dd.Scenario.from_toml(p)
+    text = str(info.value)
+    assert "line 1 opens [bodies.law] before any [[bodies]] entry" in text, text
+    assert "must follow the [[bodies]] entry it belongs to" in text, text
+    with pytest.raises(dd.ConfigError, match="line 1 opens \\[bodies.law\\]"):
+        dd.Scenario.from_toml_str(p.read_text(encoding="utf-8"))
+    # another TOML error keeps the parser's words alone
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[spacecraft\n", encoding="utf-8")
+    with pytest.raises(dd.ConfigError) as info:
+        dd.Scenario.from_toml(bad)
+    assert "opens" not in str(info.value)

@@ -484,6 +484,32 @@ def _toml_value(v: Any) -> str:
     return tomli_w.dumps({"v": v}).strip()[len("v = ") :]
 
 
+def _toml_hint(text: str, err: Exception) -> str:
+    """What a TOML error means in a scenario, when the parser's words do not say it: a sub-table of
+    a body (``[bodies.law]``) written before any ``[[bodies]]`` entry it could belong to."""
+    import re
+
+    m = re.search(r"at line (\d+)", str(err))
+    if not m or "Cannot overwrite a value" not in str(err):
+        return ""
+    lines = text.splitlines()
+    n = int(m.group(1))
+    line = lines[n - 1].strip() if 0 < n <= len(lines) else ""
+    if not re.match(r"^\[\[\s*bodies\s*\]\]", line):
+        return ""
+    for k, earlier in enumerate(lines[: n - 1], start=1):
+        sub = re.match(r"^\s*\[\s*bodies\s*\.\s*([A-Za-z0-9_]+)\s*\]", earlier)
+        if re.match(r"^\s*\[\[\s*bodies\s*\]\]", earlier):
+            return ""
+        if sub:
+            t = f"[bodies.{sub.group(1)}]"
+            return (
+                f": line {k} opens {t} before any [[bodies]] entry, so [[bodies]] on line {n} cannot follow; "
+                f"a {t} table must follow the [[bodies]] entry it belongs to"
+            )
+    return ""
+
+
 class Scenario:
     """A validated, fully resolved scenario (immutable: the changing methods return new ones)."""
 
@@ -544,7 +570,8 @@ class Scenario:
         except OSError as e:
             raise ConfigError(p, message=f"{p}: cannot read ({e.strerror or e})") from None
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-            raise ConfigError(p, message=f"{p}: invalid TOML ({e}); allowed: a scenario TOML file") from None
+            hint = _toml_hint(raw.decode("utf-8", "replace"), e)
+            raise ConfigError(p, message=f"{p}: invalid TOML ({e}){hint}; allowed: a scenario TOML file") from None
         if data is None or _nesting_depth(data, MAX_DEPTH) > MAX_DEPTH:
             raise ConfigError(
                 p,
@@ -558,7 +585,7 @@ class Scenario:
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:
-            raise ConfigError("scenario", message=f"scenario: invalid TOML ({e})") from None
+            raise ConfigError("scenario", message=f"scenario: invalid TOML ({e}){_toml_hint(text, e)}") from None
         return cls.from_dict(data)
 
     # -- views -----------------------------------------------------------------------------

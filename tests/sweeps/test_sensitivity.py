@@ -46,6 +46,7 @@ def fake_sweep(tmp: Path, text: str, f, *, fail: set[int] = frozenset(), drop: s
         else:
             metrics[METRICS.index("final_roll_deg")] = float(f(*vals))
             metrics[METRICS.index("rhs_evals")] = 7  # constant: skipped by default
+            metrics[METRICS.index("engine_wall_s")] = 0.06 + 0.01 * (rid % 7)  # machine noise: skipped by default
         rows.append((rid, *vals, *metrics, status, err))
     led.add_chunk(rows)
     led.close()
@@ -69,6 +70,8 @@ def test_sobol_indices_of_the_ishigami_function(tmp_path: Path) -> None:
     res = analyze_sweep(out, "sobol")
     assert res.metrics == ["final_roll_deg"]  # the others have no value or are constant
     assert ("rhs_evals", "is constant over the plan (no variance to apportion)") in res.skipped
+    assert [m for m, _ in res.skipped if m == "engine_wall_s"] and "engine_wall_s" not in res.metrics
+    assert "engine_wall_s" in analyze_sweep(out, "sobol", ["engine_wall_s"]).metrics  # by name: analysed
     # analytic values (a = 7, b = 0.1): S1 = .3139, .4424, 0; ST = .5576, .4424, .2437
     s1 = [r["S1"] for r in res.rows]
     st = [r["ST"] for r in res.rows]

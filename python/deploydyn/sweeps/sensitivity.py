@@ -60,6 +60,10 @@ COLUMNS: dict[str, tuple[str, ...]] = {
 }
 
 
+#: Metrics that measure the machine, not the runs (never analysed unless asked for by name).
+TIMING_METRICS: frozenset[str] = frozenset(m for m in METRICS if m.endswith("wall_s"))
+
+
 def numeric_metrics() -> list[str]:
     """The ledger metrics that can be analysed (REAL and INTEGER columns)."""
     return [m for m in METRICS if METRIC_DOCS[m][0] in ("REAL", "INTEGER")]
@@ -94,7 +98,8 @@ def analyze_sweep(
 ) -> SensitivityResult:
     """Sobol' (``method="sobol"``, a saltelli sweep) or Morris (``"morris"``) indices of the
     ``metrics`` of the sweep in ``directory`` (default: every numeric metric that has a finite
-    value in every run and is not constant; the others are in ``skipped``).
+    value in every run and is not constant, timing fields such as ``engine_wall_s`` excepted;
+    the others are in ``skipped``).
 
     Raises :class:`SweepError` (one line; the CLI exits with 2) for a sweep not sampled for the
     method, a plan that is not complete, a failed run, an unknown metric or a requested metric
@@ -205,6 +210,9 @@ def analyze_sweep(
     else:
         chosen = []
         for m in numeric:
+            if m in TIMING_METRICS:
+                skipped.append((m, "is a timing field (the machine's noise, not the runs'); name it with --metric to analyse it"))
+                continue
             nulls = sum(v is None or not math.isfinite(float(v)) for v in values[m])
             if nulls:
                 skipped.append((m, f"no value in {nulls} of {n_runs} runs ({_why_null(m)})"))
