@@ -350,3 +350,23 @@ def test_the_drawing_code_knows_no_kind() -> None:
         tree = ast.parse(path.read_text(encoding="utf-8"))
         literals = {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str)}
         assert not literals & kinds, (path.name, literals & kinds)
+
+
+def test_the_scenario_table_of_a_multi_body_run_is_readable(panels: dd.Result, boom: dd.Result, boom_gg: dd.Result) -> None:
+    """Issue 20, section 3: the report's scenario table renders each carried body as its own
+    block of keys (law keys as ``law.<key>``, units and meanings from the schema), never a
+    Python repr, and says "rigid body" only for a run that carries nothing; the two peak |K_r|
+    figures name their point (all bodies about C; each body about C1)."""
+    html_boom = report.report_html(boom)
+    table = html_boom.split('<table class="scenario">')[1].split("</table>")[0]
+    assert "rigid body with fixed geometry" not in table
+    assert "[[bodies]] boom (boom)" in table
+    assert "<code>law.duration_s</code>" in table and "<code>tip_mass_kg</code>" in table
+    assert "True" not in table and "{'" not in table
+    assert "peak |K<sub>r</sub>| of all bodies, about C" in html_boom
+    assert "peak |K<sub>r</sub>| about C1" in html_boom
+    rigid = dd.simulate(dd.Scenario.paper().with_changes({**FASTER, "antenna": None, "simulation.t_end_s": 20.0}))
+    assert "[antenna] — none: rigid body with fixed geometry" in report.report_html(rigid)
+    assert "[[bodies]] panel_px (hinge)" in report.report_html(panels)
+    gg_table = report.report_html(boom_gg).split('<table class="scenario">')[1].split("</table>")[0]
+    assert "True" not in gg_table and "<td class=num>true</td>" in gg_table

@@ -601,6 +601,9 @@ def _libration_figure(result: Result) -> tuple[str, Any]:
 # Tables
 # --------------------------------------------------------------------------------------------
 def _value_text(v: Any) -> str:
+    """A value as the scenario file writes it (TOML: ``true``, numbers, arrays)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_value_text(x) for x in v) + "]"
     if isinstance(v, float):
@@ -612,14 +615,39 @@ def _scenario_table(result: Result) -> str:
     sc = _scenario_dict(result)
     if not sc:
         return "<p>The result carries no scenario.</p>"
-    try:
-        from ..config import SCHEMA
-    except ImportError:  # pragma: no cover
-        SCHEMA = {}  # noqa: N806
-    rows = []
+    from ..config import BODY_SCHEMA, SCHEMA
+    rows: list[str] = []
+
+    def key_row(key: str, value: Any, spec: Any) -> None:
+        unit = html.escape(spec.unit) if spec is not None else ""
+        doc = html.escape(spec.doc) if spec is not None else ""
+        rows.append(
+            f"<tr><td><code>{html.escape(key)}</code></td><td class=num>{_value_text(value)}</td>"
+            f"<td>{unit}</td><td>{doc}</td></tr>"
+        )
+
+    carried = scenario_bodies(sc)
     for table, body in sc.items():
+        if table == "bodies":
+            for b in body or []:
+                if not isinstance(b, Mapping):
+                    continue
+                head = f"[[bodies]] {html.escape(str(b.get('name')))} ({html.escape(str(b.get('kind')))})"
+                rows.append(f'<tr class="tbl"><th colspan="4">{head}</th></tr>')
+                for key, value in b.items():
+                    if key in ("name", "kind"):
+                        continue
+                    if isinstance(value, Mapping):  # [bodies.law]: its keys as law.<key>
+                        for k2, v2 in value.items():
+                            key_row(f"{key}.{k2}", v2, BODY_SCHEMA.get(f"{key}.{k2}"))
+                    else:
+                        key_row(key, value, BODY_SCHEMA.get(key))
+            continue
         if body is None:
-            note = "none: rigid body with fixed geometry" if table == "antenna" else "none"
+            if table == "antenna":
+                note = "none: rigid body with fixed geometry" if not carried else "none (the carried bodies are the [[bodies]] below)"
+            else:
+                note = "none"
             rows.append(f'<tr class="tbl"><th colspan="4">[{html.escape(table)}] — {note}</th></tr>')
             continue
         rows.append(f'<tr class="tbl"><th colspan="4">[{html.escape(table)}]</th></tr>')
@@ -627,13 +655,7 @@ def _scenario_table(result: Result) -> str:
             rows.append(f"<tr><td></td><td>{_value_text(body)}</td><td></td><td></td></tr>")
             continue
         for key, value in body.items():
-            spec = SCHEMA.get(table, {}).get(key)
-            unit = html.escape(spec.unit) if spec is not None else ""
-            doc = html.escape(spec.doc) if spec is not None else ""
-            rows.append(
-                f"<tr><td><code>{html.escape(key)}</code></td><td class=num>{_value_text(value)}</td>"
-                f"<td>{unit}</td><td>{doc}</td></tr>"
-            )
+            key_row(key, value, SCHEMA.get(table, {}).get(key))
     return (
         '<table class="scenario"><thead><tr><th>key</th><th>value</th><th>unit</th><th>meaning</th></tr></thead>'
         "<tbody>" + "".join(rows) + "</tbody></table>"
@@ -690,7 +712,7 @@ def headline_numbers(result: Result, wall_s: float | None = None) -> list[tuple[
         ("max |ω| (rad/s)", f"{_num(s.get('max_omega_rad_s'), '.5g')} &nbsp; (components: {triple(wmax, '.4g')})"),
         ("final ω (rad/s)", triple(w_final, ".3g")),
         ("max dK<sub>N</sub> (kg m²/s)", f"{_num(dkn, '.3g')}{rel}"),
-        ("peak |K<sub>r</sub>| (kg m²/s)", _num(s.get("max_Kr_kgm2_s"), ".4g")),
+        ("peak |K<sub>r</sub>| of all bodies, about C (kg m²/s)", _num(s.get("max_Kr_kgm2_s"), ".4g")),
         (
             "wall time",
             f"engine {_num(s.get('engine_wall_s'), '.3g')} s"
@@ -747,7 +769,7 @@ def _bodies_table(result: Result) -> str:
             )
         parts.append(
             '<table class="scenario bodies"><thead><tr><th>body</th><th>kind</th><th>mass [kg]</th>'
-            "<th>final coordinate</th><th>final progress</th><th>peak |K<sub>r</sub>| [kg m²/s]</th>"
+            "<th>final coordinate</th><th>final progress</th><th>peak |K<sub>r</sub>| about C1 [kg m²/s]</th>"
             "<th>programme [s]</th><th>deployment complete</th></tr></thead><tbody>" + "".join(rows) + "</tbody></table>"
         )
     elif scenario_bodies(_scenario_dict(result)):
