@@ -66,6 +66,10 @@ def test_expression_language() -> None:
     assert parse_expr("2 ** -1 + max(1, 2, abs(-3)) / sqrt(4) + log(1) + min(4, 5)").evaluate({}) == 6.0
     assert parse_expr("final.krylov_deg[ 1 ]").names() == ["final.krylov_deg[1]"]
     assert math.isnan(parse_expr("sqrt(0 - 1)").evaluate({}))
+    # 0 to a negative power is IEEE's infinity, not a ZeroDivisionError (B13)
+    assert parse_expr("0 ** -1").evaluate({}) == math.inf
+    assert parse_expr("max_omega_rad_s ** -1 * 0 ** -1").evaluate({"max_omega_rad_s": 0.5}) == math.inf
+    assert parse_expr("-0 ** -3").evaluate({}) == -math.inf
     for bad in ("1 +", "foo(1)", "abs(1, 2)", "a ; b", "__import__('os')", "(1", "", "max"):
         with pytest.raises(dd.ConfigError, match="objective"):
             parse_expr(bad, "objective.minimize")
@@ -86,6 +90,12 @@ def test_expression_language() -> None:
         ({"robust": {"n": 5, "vary": {"initial.rate[0]": {"normal": [0.0, 1.0]}}}}, "robust.vary"),
         ({"extra": 1}, "not a design-file key"),
         ({"free": {"deployment.ramp_s": {"bounds": [200.0, 400.0]}}}, "centre of the bounds"),
+        # B13 of the 0.2 robustness report (tracebacks before): an index past a vector's end in an
+        # objective or a constraint, and a bound of 401 digits
+        ({"objective": {"minimize": {"expr": "max_omega_rad_s + initial.krylov_angles_deg[7]"}}},
+         r"initial.krylov_angles_deg\[7\].*indexes past the end of initial.krylov_angles_deg \(3 entries\)"),
+        ({"constraints": {"initial.rate_rel_orbital_rad_s[3] + max_omega_rad_s": {"max": 1.0}}}, "indexes past the end"),
+        ({"free": {"deployment.duration_s": {"bounds": [0, 10**400]}}}, "beyond the range of a double"),
     ],
 )
 def test_design_file_errors_are_one_line(change: dict, match: str) -> None:

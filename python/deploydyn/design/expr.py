@@ -219,6 +219,9 @@ def _eval(node: _Node, env: Mapping[str, float]) -> float:
             return float(r) if not isinstance(r, complex) else math.nan
         except OverflowError:
             return math.inf
+        except ZeroDivisionError:  # 0 ** negative: IEEE pow gives inf (-inf for -0 and an odd power)
+            odd = b == math.floor(b) and math.fmod(b, 2.0) != 0.0
+            return math.copysign(math.inf, a) if odd else math.inf
     if kind == "call":
         f, _ = FUNCTIONS[node[1]]
         args = [_eval(a, env) for a in node[2]]

@@ -48,7 +48,7 @@ from typing import Any
 import numpy as np
 
 from .. import keypath
-from .._util import is_number, suggest, type_name
+from .._util import short_repr, is_number, suggest, type_name
 from ..config import BODY_SCHEMA, SCHEMA, Scenario
 from .expr import Expr, parse_expr
 from ..errors import ConfigError
@@ -424,7 +424,11 @@ def _parse_free(raw_key: Any, spec: Any, base_d: Mapping[str, Any], known: list[
         raise _bad(where, dict(spec), "has neither bounds nor choices", allowed)
     if not isinstance(b, list) or len(b) != 2 or not all(is_number(x) for x in b):
         raise _bad(f"{where}.bounds", b, "is not [lo, hi]", "an array of 2 finite numbers")
-    lo, hi = float(b[0]), float(b[1])
+    try:
+        lo, hi = float(b[0]), float(b[1])
+    except OverflowError:  # a 400-digit integer: beyond any double
+        raise _bad(f"{where}.bounds", short_repr(b, 60), "has a bound beyond the range of a double (1.8e308)",
+                   "[lo, hi] with finite lo < hi") from None
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise _bad(f"{where}.bounds", b, "needs finite lo < hi", "[lo, hi] with lo < hi")
     is_vec = sk is not None and sk.kind == "float_list" and not kp.segments[-1].index
@@ -444,12 +448,22 @@ def _parse_free(raw_key: Any, spec: Any, base_d: Mapping[str, Any], known: list[
     return Free(key, "real", lo, hi)
 
 
-def _term(text: Any, where: str, scenario_keys: set[str], free_keys: set[str]) -> Term:
+def _term(
+    text: Any, where: str, scenario_keys: set[str], free_keys: set[str], base_d: Mapping[str, Any] | None = None
+) -> Term:
     e = parse_expr(text, where)
     metrics, keys = [], []
     for name in e.names():
         plain = re.sub(r"\[\d+\]", "", name)
         if plain in scenario_keys or name in free_keys or plain in free_keys or _law_of_safe(name) in free_keys:
+            if base_d is not None and plain in scenario_keys and name != plain:
+                try:
+                    keypath.get(base_d, name)
+                except (KeyError, IndexError, TypeError, ConfigError):
+                    value = keypath.get(base_d, plain)
+                    n = len(value) if isinstance(value, (list, tuple)) else 0
+                    raise _bad(where, name, f"indexes past the end of {plain} ({n} entries)",
+                               f"{plain}[0] .. {plain}[{max(n - 1, 0)}]") from None
             keys.append(name)
         else:
             metrics.append(name)
@@ -529,7 +543,7 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
             if set(it) != {"expr"}:
                 raise _bad(w, dict(it), "is a table without exactly the key expr", '{ expr = "..." }')
             it = it["expr"]
-        objectives.append(_term(it, w, skeys, free_keys))
+        objectives.append(_term(it, w, skeys, free_keys, base_d))
 
     cons_raw = data.get("constraints", {})
     if not isinstance(cons_raw, Mapping):
@@ -546,7 +560,7 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
             lims[k] = float(v)
         if "max" in lims and "min" in lims and lims["min"] > lims["max"]:
             raise _bad(w, dict(cv), "has min > max", "min <= max")
-        constraints.append(Constraint(_term(ck, w, skeys, free_keys), lims.get("max"), lims.get("min")))
+        constraints.append(Constraint(_term(ck, w, skeys, free_keys, base_d), lims.get("max"), lims.get("min")))
 
     robust = _parse_robust(data.get("robust"), base, leafs)
 
