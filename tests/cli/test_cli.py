@@ -83,6 +83,15 @@ def test_run_paper_scenario_writes_every_contract_file(tmp_path):
     # the summary table
     for label in ("final Krylov [deg]", "total turn [deg]", "max |omega| [rad/s]", "max dKN", "engine time [s]", str(out)):
         assert label in proc.stdout, label
+    # the run's wall time and the total with the outputs (figures, report: seconds), both said
+    times = {}
+    for line in proc.stdout.splitlines():
+        for label in ("engine time [s]", "run wall time [s]", "total wall time [s]"):
+            if line.startswith(label):
+                times[label] = float(line[len(label):].split()[0])
+    assert set(times) == {"engine time [s]", "run wall time [s]", "total wall time [s]"}, proc.stdout
+    assert times["engine time [s]"] <= times["run wall time [s]"] < times["total wall time [s]"]
+    assert "writing its outputs" in proc.stdout
     assert debris(tmp_path) == []
     res = dd.load_results(out)
     assert len(res) == 3001 and res.summary["final"] == summary["final"]

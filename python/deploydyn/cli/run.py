@@ -127,7 +127,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     elif not args.quiet:
         from ..plots.summary_table import format_summary
 
-        print(format_summary(res.summary, os.path.relpath(target) if not os.path.isabs(args.out) else str(target)))
+        shown = os.path.relpath(target) if not os.path.isabs(args.out) else str(target)
+        print(format_summary(res.summary, shown, total_wall_s=time.perf_counter() - t0))
     if res.status == "failed":
         t_fail = res.summary.get("t_fail_s")
         known = isinstance(t_fail, (int, float)) and math.isfinite(t_fail)

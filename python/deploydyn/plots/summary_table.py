@@ -50,10 +50,14 @@ def _files(out_dir: str) -> list[str]:
     return known + [n for n in names if n not in KNOWN_FILES]
 
 
-def format_summary(summary: Mapping[str, Any], out_dir: str | os.PathLike[str] | None = None) -> str:
+def format_summary(
+    summary: Mapping[str, Any], out_dir: str | os.PathLike[str] | None = None, *, total_wall_s: float | None = None
+) -> str:
     """A dozen aligned lines: run line, final Krylov angles, total turn about each axis, final
-    and max |ω|, max dKN (absolute and relative to |KN(0)|), peak |K_r|, engine time, and the
-    result files in ``out_dir`` (omitted when None). Missing fields print as ``-``."""
+    and max |ω|, max dKN (absolute and relative to |KN(0)|), peak |K_r|, engine time, the run's
+    wall time (checks, engine and Python, before the outputs), the total wall time with the
+    outputs written (``total_wall_s``, when given), and the result files in ``out_dir`` (omitted
+    when None). Missing fields print as ``-``."""
     s = summary
     final: Mapping[str, Any] = s["final"] if isinstance(s.get("final"), Mapping) else {}
     scen: Mapping[str, Any] = s["scenario"] if isinstance(s.get("scenario"), Mapping) else {}
@@ -94,7 +98,12 @@ def format_summary(summary: Mapping[str, Any], out_dir: str | os.PathLike[str] |
     steps = f"   ({_f(s.get('steps'), '.0f')} steps, {_f(s.get('rhs_evals'), '.0f')} rhs evaluations)"
     lines.append(f"{'engine time [s]':<{_LABEL_W}}{_f(s.get('engine_wall_s'), '.4f'):>{_COL_W}}{steps}")
     if _is_num(s.get("wall_s")):
-        lines.append(f"{'wall time [s]':<{_LABEL_W}}{_f(s.get('wall_s'), '.3f'):>{_COL_W}}")
+        lines.append(f"{'run wall time [s]':<{_LABEL_W}}{_f(s.get('wall_s'), '.3f'):>{_COL_W}}   (checks, engine, Python)")
+    if total_wall_s is not None:
+        lines.append(
+            f"{'total wall time [s]':<{_LABEL_W}}{_f(total_wall_s, '.3f'):>{_COL_W}}   (the run plus writing its outputs: "
+            "data, figures, report)"
+        )
     if out_dir is not None:
         d = os.fspath(out_dir)
         files = _files(d)
