@@ -134,3 +134,21 @@ def test_unreachable_scheduler_is_a_one_line_error(tmp_path: Path) -> None:
     assert f"--scheduler tcp://127.0.0.1:{port}: cannot connect" in r.stderr
     assert r.stderr.strip().splitlines()[-1].startswith("deploydyn: error:")
     assert time.monotonic() - t0 < 30
+
+
+def test_dask_local_sizes_the_default_chunks_to_its_workers(tmp_path: Path) -> None:
+    """Issue 20, section 2: 10 runs on ``dask_local=2`` used to be one chunk of 10 on one worker
+    (the default chunk is 100); now the default chunks give both workers runs. An explicit
+    ``chunk`` is kept. The rows equal a local run's."""
+    import io
+
+    p = issue_sweep(tmp_path, n=10, base=BASE_RK4)
+    out = io.StringIO()
+    rep = run_sweep(p, tmp_path / "dask", dask_local=2, stdout=out)
+    assert rep.ran == 10 and rep.complete
+    assert "10 runs to run in 2 chunks of up to 5" in out.getvalue(), out.getvalue()
+    out2 = io.StringIO()
+    run_sweep(p, tmp_path / "dask_one", dask_local=2, chunk=100, stdout=out2)
+    assert "10 runs to run in 1 chunks of up to 100" in out2.getvalue(), out2.getvalue()
+    run_sweep(p, tmp_path / "local", quiet=True)
+    same_results(ledger_rows(tmp_path / "dask"), ledger_rows(tmp_path / "local"))

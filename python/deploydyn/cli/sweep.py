@@ -61,7 +61,8 @@ def add_subcommands(subparsers: Any) -> None:
     )
     s.add_argument("--restart", action="store_true", help="discard an existing ledger in DIR and start over")
     s.add_argument(
-        "--chunk", type=int, default=None, metavar="N", help="runs per chunk, task and commit (default 100)"
+        "--chunk", type=int, default=None, metavar="N",
+        help="runs per chunk, task and commit (default 100, fewer with --dask-local N so that every worker gets runs)"
     )
     s.add_argument(
         "--threads",
@@ -145,7 +146,6 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from ..config import ConfigError
     from ..errors import MissingExtraError
     from ..sweeps.run import (
-        DEFAULT_CHUNK,
         SweepInterrupted,
         SweepRuntimeError,
         engine_busy,
@@ -158,7 +158,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                 args.sweep_file,
                 args.out,
                 restart=args.restart,
-                chunk=DEFAULT_CHUNK if args.chunk is None else args.chunk,
+                chunk=args.chunk,
                 threads=args.threads,
                 dask_local=args.dask_local,
                 scheduler=args.scheduler,

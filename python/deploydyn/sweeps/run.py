@@ -280,7 +280,7 @@ def run_sweep(
     out: str | os.PathLike[str],
     *,
     restart: bool = False,
-    chunk: int = DEFAULT_CHUNK,
+    chunk: int | None = None,
     threads: int | None = None,
     dask_local: int | None = None,
     scheduler: str | None = None,
@@ -308,7 +308,8 @@ def run_sweep(
     say = (lambda s: (out_s.write(s + "\n"), out_s.flush())) if not quiet else (lambda s: None)
 
     sw = sweep if isinstance(sweep, Sweep) else Sweep.from_file(sweep)
-    chunk = _positive_int("--chunk", chunk, 1)
+    auto_chunk = chunk is None
+    chunk = DEFAULT_CHUNK if chunk is None else _positive_int("--chunk", chunk, 1)
     if threads is not None:
         threads = _positive_int("--threads", threads, 0)
         if threads > MAX_THREADS:
@@ -346,7 +347,7 @@ def run_sweep(
     lock = SweepLock.acquire(out)  # refuses at once when another driver has the directory
     try:
         return _run_locked(
-            sw, out, lock, restart=restart, chunk=chunk, threads=threads, dask_local=dask_local,
+            sw, out, lock, restart=restart, chunk=chunk, auto_chunk=auto_chunk, threads=threads, dask_local=dask_local,
             scheduler=scheduler, client=client, retries=retries, stop=stop, on_chunk=on_chunk,
             quiet=quiet, say=say, err_s=err_s, t_start=t_start,
         )
@@ -361,6 +362,7 @@ def _run_locked(
     *,
     restart: bool,
     chunk: int,
+    auto_chunk: bool,
     threads: int | None,
     dask_local: int | None,
     scheduler: str | None,
@@ -378,6 +380,10 @@ def _run_locked(
     samples = sw.sample()
     meta, done = _existing(out, sw, restart)
     todo = [rid for rid in range(sw.n_runs) if rid not in done]
+    if auto_chunk and dask_local and todo:
+        # the default chunk shrinks so that every local worker gets runs (63 runs on 2 workers:
+        # chunks of 32, not one chunk of 63 on one worker)
+        chunk = max(1, min(chunk, -(-len(todo) // dask_local)))
     executor: LocalExecutor | DaskExecutor
     if dask_local is None and scheduler is None and client is None:
         executor = LocalExecutor(0 if threads is None else threads)  # 0: all cores
