@@ -300,6 +300,16 @@ def test_gravity_gradient_numbers_and_libration_figure(boom_gg: dd.Result, boom:
     w_o = math.sqrt(3.986004418e14 / (6378137.0 + 600000.0) ** 3)
     assert abs(x[-1] - boom_gg.t[-1] * w_o / (2 * math.pi)) < 1e-9 and 1.9 < x[-1] < 2.1
     assert len(fig.layout.shapes) == 2  # the two capture bands
+    # one palette: the report's bands are the PNG's (captured green, inverted red)
+    from deploydyn.plots import figures
+
+    assert [(sh.fillcolor, sh.opacity) for sh in fig.layout.shapes] == [
+        figures.LIBRATION_BANDS["captured"], figures.LIBRATION_BANDS["inverted"]]
+    import matplotlib.colors as mcolors
+
+    png = figures.fig_libration(boom_gg)
+    spans = list(png.axes[0].patches)
+    assert [mcolors.to_hex(p.get_facecolor()[:3]) for p in spans] == ["#2ca02c", "#d62728"]
     # gravity gradient off: no figure 10, no libration numbers
     off = report.report_html(boom)
     assert 'id="fig10"' not in off and "Jacobi integral" not in off

@@ -41,6 +41,10 @@ _MU_EARTH = 3.986004418e14  # m^3/s^2
 _R_EARTH = 6378137.0  # m
 
 
+#: Colour and opacity of the libration bands (figure 10 as PNG and in the report: one palette).
+LIBRATION_BANDS: dict[str, tuple[str, float]] = {"captured": ("#2ca02c", 0.13), "inverted": ("#d62728", 0.10)}
+
+
 def _scenario_dict(result: Result) -> dict[str, Any]:
     return result.scenario.to_dict() if result.scenario is not None else {}
 
@@ -237,8 +241,9 @@ def fig_libration(result: Result) -> Figure:
     t = np.asarray(result.t, dtype=float)
     x = t * w_o / (2.0 * math.pi) if w_o else t
     fig, (ax,) = _figure(1)
-    ax.axhspan(0.0, cap, color="#2ca02c", alpha=0.13, linewidth=0, zorder=0, label=f"captured (< {cap:g}°)")
-    ax.axhspan(180.0 - cap, 180.0, color="#d62728", alpha=0.10, linewidth=0, zorder=0,
+    (c_cap, a_cap), (c_inv, a_inv) = LIBRATION_BANDS["captured"], LIBRATION_BANDS["inverted"]
+    ax.axhspan(0.0, cap, color=c_cap, alpha=a_cap, linewidth=0, zorder=0, label=f"captured (< {cap:g}°)")
+    ax.axhspan(180.0 - cap, 180.0, color=c_inv, alpha=a_inv, linewidth=0, zorder=0,
                label=f"inverted (> {180.0 - cap:g}°)")  # fmt: skip
     ax.plot(x, result["zenith_angle_deg"], color=_COLORS[0], linewidth=1.0, label=f"body {axis} axis")
     ax.set_ylim(0.0, 180.0)

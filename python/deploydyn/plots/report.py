@@ -581,8 +581,11 @@ def _libration_figure(result: Result) -> tuple[str, Any]:
         go.Scatter(x=x[idx], y=np.asarray(result["zenith_angle_deg"], dtype=float)[idx], mode="lines",
                    name=f"zenith angle of {axis}", line={"color": _SERIES_COLORS[0], "width": 1.4})
     )  # fmt: skip
-    for lo, hi, what in ((0.0, cap, "captured (zenith)"), (180.0 - cap, 180.0, "inverted (nadir)")):
-        fig.add_hrect(y0=lo, y1=hi, fillcolor="#2ca02c", opacity=0.12, line_width=0,
+    from .figures import LIBRATION_BANDS
+
+    for lo, hi, band, what in ((0.0, cap, "captured", "captured (zenith)"), (180.0 - cap, 180.0, "inverted", "inverted (nadir)")):
+        color, opacity = LIBRATION_BANDS[band]
+        fig.add_hrect(y0=lo, y1=hi, fillcolor=color, opacity=opacity, line_width=0,
                       annotation_text=what, annotation_position="top left")  # fmt: skip
     lib = result.summary.get("libration") or {}
     state = lib.get("state")
