@@ -1,4 +1,7 @@
-"""deploydyn: attitude motion of a spacecraft while a ring antenna unwinds from a tape drum.
+"""deploydyn: attitude motion of a spacecraft while parts of it deploy.
+
+Ring antennas unwound from a tape drum, tape booms, hinged panels, slides and tabulated bodies,
+any number of them, each by its own programme.
 
     import deploydyn as dd
     res = dd.simulate(dd.Scenario.paper())

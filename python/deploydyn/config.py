@@ -727,3 +727,17 @@ def scenario_bodies(sc: Mapping[str, Any]) -> list[dict[str, Any]]:
     if isinstance(ant, Mapping) and not any(b.get("name") == "antenna" for b in bodies):
         bodies.insert(0, {"name": "antenna", "kind": "ring", **ant})
     return bodies
+
+
+def deployment_words(sc: Mapping[str, Any]) -> str:
+    """What the run carries, for titles and file comments: "while the ring antenna antenna
+    deploys", "while 3 bodies deploy: panel_px (hinged panel), …", or "with no carried body
+    (fixed geometry)". Kind titles come from the core (``_core.KIND_TITLES``)."""
+    bodies = scenario_bodies(sc)
+    if not bodies:
+        return "with no carried body (fixed geometry)"
+    named = [(str(b.get("name")), _core.KIND_TITLES.get(str(b.get("kind")), str(b.get("kind")))) for b in bodies]
+    if len(named) == 1:
+        return f"while the {named[0][1]} {named[0][0]} deploys"
+    text = f"while {len(named)} bodies deploy: " + ", ".join(f"{n} ({t})" for n, t in named)
+    return text if len(text) <= 160 else text[:157] + "..."

@@ -493,3 +493,23 @@ def test_write_refuses_an_empty_result(tmp_path: Path, dop_result: dd.Result) ->
     with pytest.raises(ValueError, match="no rows"):
         aem.write_aem(empty, tmp_path / "x.aem")
     assert not (tmp_path / "x.aem").exists()
+
+
+def test_the_comment_names_what_the_run_carries(aem_file: Path, tmp_path: Path) -> None:
+    """Issue 20, section 2: the AEM's (and OEM's) comment says what deploys, not "a ring antenna"
+    for every run."""
+    from deploydyn.io import oem
+
+    assert "while the ring antenna antenna deploys" in aem_file.read_text().splitlines()[1]
+    boom = dd.simulate(dd.Scenario.from_toml(Path(__file__).resolve().parents[2] / "examples" / "gg_boom.toml")
+                       .with_changes({**DOP853, "simulation.t_end_s": 200.0, "simulation.output_step_s": 1.0}))
+    path = tmp_path / aem.AEM_NAME
+    aem.write_aem(boom, path, epoch_utc="2026-01-01T00:00:00", object_name="X", object_id="Y")
+    line = path.read_text().splitlines()[1]
+    assert "tape boom boom deploys" in line and "ring antenna" not in line, line
+    opath = tmp_path / "orbit.oem"
+    oem.write_oem(boom, opath, epoch_utc="2026-01-01T00:00:00", object_name="X", object_id="Y")
+    assert "tape boom boom deploys" in opath.read_text().splitlines()[1]
+    rigid = dd.simulate(dd.Scenario.paper().with_changes({**DOP853, "antenna": None, "simulation.t_end_s": 10.0}))
+    aem.write_aem(rigid, path, epoch_utc="2026-01-01T00:00:00", object_name="X", object_id="Y")
+    assert "with no carried body (fixed geometry)" in path.read_text().splitlines()[1]

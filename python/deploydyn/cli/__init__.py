@@ -43,7 +43,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
     p = Parser(
         prog="deploydyn",
-        description="Attitude motion of a spacecraft while a ring antenna unwinds from a tape drum.",
+        description="Attitude motion of a spacecraft while parts of it deploy (ring antennas, booms, panels, ...).",
     )
     p.add_argument("--version", action="version", version=f"deploydyn {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)

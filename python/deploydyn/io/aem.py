@@ -209,7 +209,7 @@ def write_aem(
 
     lines = [
         "CCSDS_AEM_VERS = 2.0",
-        f"COMMENT deploydyn {__version__}: attitude of the carrier body while a ring antenna deploys",
+        f"COMMENT deploydyn {__version__}: attitude of the carrier body {_words(result)}",
         "COMMENT Quaternion EME2000 -> SC_BODY_1 (v_B = A(q) v_EME2000), scalar last (Q1 Q2 Q3 QC);",
         "COMMENT EME2000 is taken as the simulation's inertial frame N (no precession/nutation).",
         "COMMENT Angular velocity of SC_BODY_1 relative to EME2000 in SC_BODY_1 axes [deg/s].",
@@ -596,3 +596,10 @@ def read_aem(path: str | os.PathLike[str]) -> AemData:
         raise err(None, "no META_START: the file has no segment")
     return AemData(header=header, segments=segments)
 
+
+def _words(result: Any) -> str:
+    """What the run carries (``config.deployment_words``), for the file's comment."""
+    from ..config import deployment_words
+
+    sc = result.scenario.to_dict() if getattr(result, "scenario", None) is not None else {}
+    return deployment_words(sc)

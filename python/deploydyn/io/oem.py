@@ -25,7 +25,7 @@ from __future__ import annotations
 import datetime as _dt
 import math
 import os
-from typing import TYPE_CHECKING
+from typing import Any, TYPE_CHECKING
 
 import numpy as np
 
@@ -172,7 +172,7 @@ def write_oem(
 
     lines = [
         "CCSDS_OEM_VERS = 2.0",
-        f"COMMENT deploydyn {__version__}: circular orbit of the carrier while a ring antenna deploys",
+        f"COMMENT deploydyn {__version__}: circular orbit of the carrier {_words(result)}",
         "COMMENT Companion of attitude.aem: same object, epoch and frame (EME2000 is taken as the",
         "COMMENT simulation's inertial frame N; no precession/nutation, no orbit perturbations).",
         f"CREATION_DATE = {created:%Y-%m-%dT%H:%M:%S}.{created.microsecond // 1000:03d}",
@@ -211,3 +211,11 @@ def write_oem(
             pass
         raise
     return int(t.size)
+
+
+def _words(result: Any) -> str:
+    """What the run carries (``config.deployment_words``), for the file's comment."""
+    from ..config import deployment_words
+
+    sc = result.scenario.to_dict() if getattr(result, "scenario", None) is not None else {}
+    return deployment_words(sc)
