@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 from deploydyn import _core
 from deploydyn.plots import report
+from drawn import ring_geometry
 from deploydyn.results import Result
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -73,27 +74,6 @@ def _boom_winding_radius(b: dict[str, Any], paid_out_m: float) -> float:
     phi_e = brentq(lambda p: f(p) - (f(phi_a) - paid_out_m), phi_b, phi_a, xtol=1e-14, rtol=1e-15)
     return kappa * phi_e
 
-
-def _ring_geometry(geo: dict[str, Any], name: str = "antenna") -> dict[str, np.ndarray]:
-    """A ring body's drawn drum and ring (from the core's sketch, points in B): per frame the drum
-    centre (mid-point of the two cap centres), the drum radius (rim distance from its axis), the
-    ring centre and radius."""
-    drum = next(p for p in geo["parts"] if p["body"] == name and "drum" in p["name"])["pts"]
-    ring = next(p for p in geo["parts"] if p["body"] == name and "ring" in p["name"])["pts"]
-    caps = drum[:, -2:, :]
-    centre = caps.mean(axis=1)
-    axis = (caps[:, 1] - caps[:, 0]) / np.linalg.norm(caps[:, 1] - caps[:, 0], axis=1)[:, None]
-    rim = drum[:, :-2, :] - centre[:, None, :]
-    along = np.einsum("nmi,ni->nm", rim, axis)
-    radial = rim - along[..., None] * axis[:, None, :]
-    ring_centre = ring[:, :-1, :].mean(axis=1)
-    return {
-        "drum_center": centre,
-        "r_L": np.linalg.norm(radial, axis=2).mean(axis=1),
-        "r_L_spread": np.ptp(np.linalg.norm(radial, axis=2), axis=1),
-        "ring_centre": ring_centre,
-        "r_k": np.linalg.norm(ring[:, :-1, :] - ring_centre[:, None, :], axis=2).mean(axis=1),
-    }
 
 
 
@@ -203,7 +183,7 @@ def test_panels_and_ring_are_drawn(panels: dd.Result) -> None:
     ring = _in_body_axes(fig, geo, last, i_ring)
     radius = np.linalg.norm(ring - ring[:-1].mean(axis=0), axis=1)
     np.testing.assert_allclose(radius, panels["antenna_rk_m"][geo["rows"][last]], rtol=2e-3)
-    ring_geo = _ring_geometry(geo)
+    ring_geo = ring_geometry(geo)
     np.testing.assert_allclose(ring_geo["r_L"], panels["antenna_rL_m"][geo["rows"]], rtol=1e-12)
     np.testing.assert_allclose(ring_geo["r_k"], panels["antenna_rk_m"][geo["rows"]], rtol=1e-12)
     assert ring_geo["r_L_spread"].max() < 1e-12  # the drum is a true cylinder

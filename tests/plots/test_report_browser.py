@@ -27,6 +27,7 @@ import deploydyn as dd
 import numpy as np
 import pytest
 from deploydyn.plots import report
+from drawn import ring_geometry
 
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = "/usr/bin/chromium"
@@ -42,27 +43,6 @@ LAUNCH_ARGS = [
 VIEWPORT = {"width": 1400, "height": 1100}
 READY_TIMEOUT_MS = 120_000
 
-
-def _ring_geometry(geo: dict[str, Any], name: str = "antenna") -> dict[str, np.ndarray]:
-    """A ring body's drawn drum and ring (from the core's sketch, points in B): per frame the drum
-    centre (mid-point of the two cap centres), the drum radius (rim distance from its axis), the
-    ring centre and radius."""
-    drum = next(p for p in geo["parts"] if p["body"] == name and "drum" in p["name"])["pts"]
-    ring = next(p for p in geo["parts"] if p["body"] == name and "ring" in p["name"])["pts"]
-    caps = drum[:, -2:, :]
-    centre = caps.mean(axis=1)
-    axis = (caps[:, 1] - caps[:, 0]) / np.linalg.norm(caps[:, 1] - caps[:, 0], axis=1)[:, None]
-    rim = drum[:, :-2, :] - centre[:, None, :]
-    along = np.einsum("nmi,ni->nm", rim, axis)
-    radial = rim - along[..., None] * axis[:, None, :]
-    ring_centre = ring[:, :-1, :].mean(axis=1)
-    return {
-        "drum_center": centre,
-        "r_L": np.linalg.norm(radial, axis=2).mean(axis=1),
-        "r_L_spread": np.ptp(np.linalg.norm(radial, axis=2), axis=1),
-        "ring_centre": ring_centre,
-        "r_k": np.linalg.norm(ring[:, :-1, :] - ring_centre[:, None, :], axis=2).mean(axis=1),
-    }
 
 
 
@@ -435,7 +415,7 @@ def test_screenshot_for_the_docs(page: Page) -> None:
 def test_view_geometry_follows_the_model(paper_dop853: dd.Result) -> None:
     geo = report.spacecraft_geometry(paper_dop853)
     assert len(geo["rows"]) >= 100 and geo["rows"][0] == 0 and geo["rows"][-1] == len(paper_dop853) - 1
-    rg = _ring_geometry(geo)
+    rg = ring_geometry(geo)
     np.testing.assert_allclose(rg["drum_center"], np.broadcast_to([1.0, 0.2, 0.2], rg["drum_center"].shape), atol=1e-12)
     d = rg["drum_center"][0]
     # outer winding radius: full drum at t = 0, bare core (r0) at the end; ring from one turn to R_k
@@ -468,7 +448,7 @@ def test_drawn_ring_touches_the_drum_and_turns_with_the_body(paper_dop853: dd.Re
     ring passes through the drum's outer edge, and the drum centre is R(Λ) D."""
     fig = report._view3d(paper_dop853)
     geo = report.spacecraft_geometry(paper_dop853)
-    rg = _ring_geometry(geo)
+    rg = ring_geometry(geo)
     np.testing.assert_allclose(rg["r_L"], paper_dop853["antenna_rL_m"][geo["rows"]], rtol=1e-12)
     names = [t.get("name") for t in fig["data"]]
     scenes = [t.get("scene") for t in fig["data"]]
