@@ -741,3 +741,11 @@ def deployment_words(sc: Mapping[str, Any]) -> str:
         return f"while the {named[0][1]} {named[0][0]} deploys"
     text = f"while {len(named)} bodies deploy: " + ", ".join(f"{n} ({t})" for n, t in named)
     return text if len(text) <= 160 else text[:157] + "..."
+
+
+def deployment_title(bodies: Sequence[Mapping[str, Any]]) -> str | None:
+    """What one carried body is called in titles (its kind's title from the core), or None for
+    none or several."""
+    if len(bodies) != 1:
+        return None
+    return _core.KIND_TITLES.get(str(bodies[0].get("kind")))

@@ -51,7 +51,7 @@ def _scenario_dict(result: Result) -> dict[str, Any]:
 
 def _bodies(result: Result) -> list[dict[str, Any]]:
     """The carried bodies, the ``[antenna]`` shorthand as the ring named ``antenna``."""
-    from .report import scenario_bodies
+    from ..config import scenario_bodies
 
     return scenario_bodies(_scenario_dict(result))
 
@@ -80,7 +80,7 @@ def _figure(nrows: int = 1, height: float = 4.2) -> tuple[Figure, Any]:
 def _title(result: Result, what: str) -> str:
     sc = result.scenario
     bodies = _bodies(result)
-    from .report import deployment_title
+    from ..config import deployment_title
 
     title = deployment_title(bodies)
     if not bodies:

@@ -43,7 +43,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..config import scenario_bodies
+from ..config import deployment_title, scenario_bodies
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..results import Result
@@ -84,16 +84,6 @@ def _antenna_ring(result: Result) -> bool:
     """True when the run has the ring named ``antenna`` (the 0.1 s, ψ, r_k columns describe it):
     the core wrote its columns."""
     return "antenna_psi_rad" in result and "antenna_rk_m" in result
-
-
-def deployment_title(bodies: Sequence[Mapping[str, Any]]) -> str | None:
-    """What one carried body is called in titles (its kind's title from the core), or None for
-    none or several."""
-    from .. import _core
-
-    if len(bodies) != 1:
-        return None
-    return _core.KIND_TITLES.get(str(bodies[0].get("kind")))
 
 
 def _gravity_gradient(result: Result) -> bool:
