@@ -36,11 +36,6 @@ impl<'a> Ctx<'a> {
         Ctx { name: "antenna", form: Form::Shorthand, keys }
     }
 
-    /// True for the shorthand.
-    pub fn is_shorthand(&self) -> bool {
-        self.form == Form::Shorthand
-    }
-
     /// The key as a message shows it: `bodies.<name>.<key>` (or the shorthand's path).
     pub fn shown(&self, key: &str) -> String {
         match self.form {

@@ -131,7 +131,7 @@ pub struct DeploymentState {
 /// The name of a carried body's kind. The built-in kinds get theirs from the one list in
 /// [`kinds`] (the `kinds!` macro implements this trait); a custom provider names its own.
 pub trait KindName {
-    /// Kind name as in the scenario (`"ring"`, `"boom"`, `"hinge"`, `"slide"`, `"table"`).
+    /// Kind name as in the scenario (one of [`kinds::KIND_NAMES`] for the built-in kinds).
     fn kind(&self) -> &'static str;
 }
 

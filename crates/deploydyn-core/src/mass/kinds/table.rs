@@ -281,7 +281,7 @@ mod tests {
     use crate::mass::hinge::Hinge;
     use crate::mass::law::{RampLaw, RampShape};
     use crate::mass::rigid::RigidBody;
-    use crate::mass::testutil::{cloud, cloud_props, fd8, fmt_e, max_rel_diff};
+    use crate::mass::testutil::{cloud, cloud_props, fmt_e, max_rel_diff, worst_fd_errors};
     use std::fmt::Write as _;
 
     fn hinge() -> Hinge {
@@ -378,30 +378,36 @@ mod tests {
     fn derivatives_match_high_order_finite_differences() {
         let (_, tb) = hinge_table();
         let f = |t: f64| tb.mass_props(t);
-        let (mut err, mut scale) = ([0.0f64; 4], [0.0f64; 4]);
-        for i in 0..25 {
-            let t = 0.005 + 0.01 * (67 * i + 13) as f64; // interval midpoints inside (0, 42)
-            let (p, d) = (f(t), fd8(&f, t, 1e-3));
-            let e = [
-                (d.first_moment_kgm - p.first_moment_dot_kgm_s).norm(),
-                (d.first_moment_dot_kgm_s - p.first_moment_ddot_kgm_s2).norm(),
-                (d.inertia_kgm2 - p.inertia_dot_kgm2_s).abs().max(),
-                (d.h_rel_kgm2_s - p.h_rel_dot_kgm2_s2).norm(),
-            ];
-            let s = [
-                p.first_moment_dot_kgm_s.norm(),
-                p.first_moment_ddot_kgm_s2.norm(),
-                p.inertia_dot_kgm2_s.abs().max(),
-                p.h_rel_dot_kgm2_s2.norm(),
-            ];
-            for k in 0..4 {
-                err[k] = err[k].max(e[k]);
-                scale[k] = scale[k].max(s[k]);
-            }
-        }
-        let rel: Vec<f64> = (0..4).map(|k| err[k] / scale[k]).collect();
+        let times: Vec<f64> = (0..25).map(|i| 0.005 + 0.01 * (67 * i + 13) as f64).collect(); // interval midpoints inside (0, 42)
+        let rel = worst_fd_errors(&f, &times, 1e-3);
         println!("table body FD rel errors S' {:.2e} S'' {:.2e} Θ' {:.2e} K' {:.2e}", rel[0], rel[1], rel[2], rel[3]);
         assert!(rel.iter().all(|&x| x < 1e-7), "{rel:?}");
+    }
+
+    /// The drawn centre of mass is the table's own: at every sample time (where the spline
+    /// passes through the rows) the sketch's point equals the row's S divided by the mass.
+    #[test]
+    fn sketch_is_the_tabulated_centre_of_mass_at_the_rows() {
+        let t = vec![0.0, 1.0, 2.5, 4.0];
+        let mut v = vec![vec![0.0; 4]; 12];
+        for (i, &ti) in t.iter().enumerate() {
+            v[0][i] = 2.0 * (0.3 + 0.5 * ti); // S = m c with m = 2 kg, c moving along x
+            v[1][i] = 2.0 * 0.05;
+            v[2][i] = 2.0 * (0.2 - 0.1 * ti * ti);
+            for col in &mut v[3..6] {
+                col[i] = 1.0 + ti; // positive moments
+            }
+        }
+        let tb = TableBody::new(2.0, t.clone(), v, "bodies.truss.file", "rows").unwrap();
+        for &ti in &t {
+            let p = tb.sketch(ti);
+            assert_eq!(p.len(), 1);
+            let c = p[0].points_m[0];
+            let want = [0.3 + 0.5 * ti, 0.05, 0.2 - 0.1 * ti * ti];
+            for k in 0..3 {
+                assert!((c[k] - want[k]).abs() < 1e-14, "t = {ti}: {c:?} vs {want:?}");
+            }
+        }
     }
 
     #[test]
