@@ -639,7 +639,8 @@ impl ScenarioSpec {
         Ok(())
     }
 
-    /// A programme that never starts before `t_end_s`, or is cut off by it.
+    /// A programme that never starts before `t_end_s`, or is cut off by it; a table law not
+    /// interpolated as its key documents ([`crate::mass::law::Law::note`]).
     fn law_warnings(&self, bodies: &Bodies) -> Vec<String> {
         let s = &self.simulation;
         let mut warnings = vec![];
@@ -650,6 +651,9 @@ impl ScenarioSpec {
             } else {
                 format!("bodies.{}.law", nb.name)
             };
+            if let Some(note) = nb.body.law().and_then(|l| l.note()) {
+                warnings.push(format!("{key}: {note}"));
+            }
             if nb.body.law().is_some() {
                 if start >= s.t_end_s {
                     warnings.push(format!(

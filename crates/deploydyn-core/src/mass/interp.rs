@@ -1,5 +1,7 @@
-//! Interpolants shared by the table law and the table body: a C² cubic spline with zero end
-//! slopes and the quintic Hermite interpolant, both over strictly increasing sample times.
+//! Interpolants shared by the table law, the table body and the designed law: a C² cubic spline
+//! with zero end slopes, the monotone (shape-preserving) cubic Hermite of Fritsch and Carlson and
+//! the quintic Hermite interpolant, all over strictly increasing sample times, and the exact range
+//! of each on one interval (to check that an interpolant stays within its samples).
 
 use crate::math::Jet;
 
@@ -81,6 +83,114 @@ pub(crate) fn quintic_eval(t: &[f64], p: &[f64], v: &[f64], acc: &[f64], i: usiz
     let ds = c1 + s * (2.0 * c2 + s * (3.0 * c3 + s * (4.0 * c4 + s * 5.0 * c5)));
     let dds = 2.0 * c2 + s * (6.0 * c3 + s * (12.0 * c4 + s * 20.0 * c5));
     Jet::new(val, ds / h, dds / (h * h))
+}
+
+/// Node slopes of the monotone cubic Hermite interpolant from the `n − 1` interval secants
+/// `Δ_i = (y_{i+1} − y_i)/h_i`: zero at both ends (rest to rest: the held values outside the
+/// samples join with a continuous first derivative) and at every interior node where the secants
+/// differ in sign or one is zero (a local extremum stays at the node), otherwise the mean of the
+/// two secants limited in magnitude to `3 min(|Δ_{i−1}|, |Δ_i|)`. Fritsch and Carlson (1980):
+/// with `0 ≤ m/Δ ≤ 3` at both ends of an interval the cubic is monotone on it, so the
+/// interpolant never leaves the range of its two samples. Needs at least one secant.
+pub(crate) fn monotone_slopes(secant: &[f64]) -> Vec<f64> {
+    let n = secant.len() + 1;
+    let mut slope = vec![0.0; n];
+    for j in 1..n - 1 {
+        let (a, b) = (secant[j - 1], secant[j]);
+        if a * b > 0.0 {
+            let mean = 0.5 * (a + b);
+            let lim = 3.0 * a.abs().min(b.abs());
+            slope[j] = mean.signum() * mean.abs().min(lim);
+        }
+    }
+    slope
+}
+
+/// Cubic Hermite value and its first two derivatives on interval `i` at `x`, from the values `y`
+/// and the node slopes `m` (dy/dx).
+#[inline]
+pub(crate) fn hermite_eval(t: &[f64], y: &[f64], m: &[f64], i: usize, x: f64) -> Jet {
+    let h = t[i + 1] - t[i];
+    let s = (x - t[i]) / h;
+    let (y0, y1, m0, m1) = (y[i], y[i + 1], m[i] * h, m[i + 1] * h);
+    let s2 = s * s;
+    let s3 = s2 * s;
+    let v = (2.0 * s3 - 3.0 * s2 + 1.0) * y0 + (s3 - 2.0 * s2 + s) * m0 + (3.0 * s2 - 2.0 * s3) * y1 + (s3 - s2) * m1;
+    let d = (6.0 * s2 - 6.0 * s) * (y0 - y1) + (3.0 * s2 - 4.0 * s + 1.0) * m0 + (3.0 * s2 - 2.0 * s) * m1;
+    let dd = (12.0 * s - 6.0) * (y0 - y1) + (6.0 * s - 4.0) * m0 + (6.0 * s - 2.0) * m1;
+    Jet::new(v, d / h, dd / (h * h))
+}
+
+/// Smallest and largest value of the cubic spline on interval `i` (end values and the interior
+/// stationary points, from the quadratic first derivative in `b = (x − t_i)/h`:
+/// `y' = (h/2)(M_{i+1} − M_i) b² + h M_i b + Δ − h (2M_i + M_{i+1})/6`). Non-finite when the
+/// spline's arithmetic overflows on the interval (the midpoint is always evaluated).
+pub(crate) fn cubic_range(t: &[f64], y: &[f64], m: &[f64], i: usize) -> (f64, f64) {
+    let h = t[i + 1] - t[i];
+    let (mi, mj) = (m[i], m[i + 1]);
+    let qa = 0.5 * h * (mj - mi);
+    let qb = h * mi;
+    let qc = (y[i + 1] - y[i]) / h - h * (2.0 * mi + mj) / 6.0;
+    let mut bs = vec![0.5];
+    if qa.abs() > 1e-300 {
+        let disc = qb * qb - 4.0 * qa * qc;
+        if disc >= 0.0 {
+            let r = disc.sqrt();
+            bs.extend([(-qb + r) / (2.0 * qa), (-qb - r) / (2.0 * qa)]);
+        }
+    } else if qb != 0.0 {
+        bs.push(-qc / qb);
+    }
+    let (mut lo, mut hi) = (y[i].min(y[i + 1]), y[i].max(y[i + 1]));
+    for b in bs {
+        if (b > 0.0 && b < 1.0) || b == 0.5 {
+            let v = cubic_eval(t, y, m, i, t[i] + b * h).v;
+            if !v.is_finite() {
+                return (f64::NAN, f64::NAN);
+            }
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    (lo, hi)
+}
+
+/// Smallest and largest value of the quintic Hermite on interval `i`: the end values, and the
+/// stationary points located by sign changes of the derivative on 64 sub-intervals and refined
+/// by bisection (a pair of stationary points closer than 1/64 of the interval is a dip whose
+/// depth is at most the sub-interval times the largest slope there, below the tolerances this
+/// range is compared with for the smooth programmes a table law describes).
+pub(crate) fn quintic_range(t: &[f64], p: &[f64], v: &[f64], acc: &[f64], i: usize) -> (f64, f64) {
+    const SUB: usize = 64;
+    let h = t[i + 1] - t[i];
+    let at = |s: f64| quintic_eval(t, p, v, acc, i, t[i] + s * h);
+    let (mut lo, mut hi) = (p[i].min(p[i + 1]), p[i].max(p[i + 1]));
+    let mut prev = (0.0, at(0.0).d);
+    for k in 1..=SUB {
+        let s = k as f64 / SUB as f64;
+        let j = at(s);
+        if !(j.v.is_finite() && j.d.is_finite()) {
+            return (f64::NAN, f64::NAN);
+        }
+        lo = lo.min(j.v);
+        hi = hi.max(j.v);
+        if prev.1 * j.d < 0.0 {
+            let (mut a, mut b, da) = (prev.0, s, prev.1);
+            for _ in 0..60 {
+                let c = 0.5 * (a + b);
+                if at(c).d * da > 0.0 {
+                    a = c;
+                } else {
+                    b = c;
+                }
+            }
+            let e = at(0.5 * (a + b)).v;
+            lo = lo.min(e);
+            hi = hi.max(e);
+        }
+        prev = (s, j.d);
+    }
+    (lo, hi)
 }
 
 #[cfg(test)]

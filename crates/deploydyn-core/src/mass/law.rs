@@ -10,7 +10,9 @@
 
 use super::csvtable::read_csv_table;
 use super::ctx::Ctx;
-use super::interp::{clamped_spline_m, cubic_eval, locate, quintic_eval};
+use super::interp::{
+    clamped_spline_m, cubic_eval, cubic_range, hermite_eval, locate, monotone_slopes, quintic_eval, quintic_range,
+};
 use crate::error::{fmt_val, CoreError};
 use crate::keys::KeyType::*;
 use crate::keys::{k, DefaultValue, KeyDoc};
@@ -184,8 +186,16 @@ impl Law {
     pub fn breakpoints_s(&self) -> Vec<f64> {
         match self {
             Law::Ramp(r) => r.drum(1.0).breakpoints_s(),
-            Law::Table(l) => vec![l.start_s(), l.end_s()],
+            Law::Table(l) => l.breakpoints_s(),
             Law::Spline(l) => l.breakpoints_s(),
+        }
+    }
+
+    /// A note on how the law is interpolated where it differs from what its key documents.
+    pub fn note(&self) -> Option<&str> {
+        match self {
+            Law::Table(l) => l.note(),
+            _ => None,
         }
     }
 }
@@ -195,6 +205,9 @@ impl Law {
 enum TableInterp {
     /// C² cubic spline with zero end slopes; `m` are its second derivatives at the samples.
     Cubic { m: Vec<f64> },
+    /// Monotone cubic Hermite (Fritsch–Carlson, C¹); `slope` are its node slopes [1/s]. Used where
+    /// the C² spline would leave the range of its samples; `note` says where and by how much.
+    Monotone { slope: Vec<f64>, note: String },
     /// Quintic Hermite through the given progress, rate and acceleration.
     Quintic { rate: Vec<f64>, accel: Vec<f64> },
 }
@@ -207,7 +220,14 @@ enum TableInterp {
 /// * Without: the C² cubic spline through the progress samples with zero first derivative at
 ///   the first and the last sample (the complete, "clamped" spline; the law is a rest-to-rest
 ///   programme, and zero end slopes join the held values outside the table with a continuous
-///   rate).
+///   rate), provided that on every interval it stays within the two samples' range (checked
+///   exactly, to [`PROGRESS_CLIP_TOL`]). Where it does not (a steep step between flat stretches
+///   makes a spline ring: a monotone 4-sample table swung a hinge from −38° to 128°), the whole
+///   table is interpolated by the monotone cubic Hermite of Fritsch and Carlson instead, which
+///   never leaves its samples' range (C¹: p̈ jumps at the samples, which become breakpoints), and
+///   the scenario check warns, naming the interval.
+/// * With rates: the quintic must keep progress within `[0, 1]` (to [`PROGRESS_CLIP_TOL`]) on every
+///   interval, or the table is refused naming the interval (the given rates cannot be changed).
 /// * Before the first sample p is the first row's value (normally 0), after the last sample the
 ///   last row's value, both with zero rates.
 ///
@@ -312,7 +332,7 @@ impl TableLaw {
             p[i] = p[i].clamp(0.0, 1.0);
         }
         let interp = match rate_accel {
-            None => TableInterp::Cubic { m: clamped_spline_m(&t_s, &p) },
+            None => Self::cubic_or_monotone(&t_s, &p, rows)?,
             Some((rate, accel)) => {
                 if rate.len() != n || accel.len() != n {
                     return Err(CoreError::config(
@@ -330,10 +350,70 @@ impl TableLaw {
                         return Err(bad(i, "progress acceleration is not finite", accel[i], "finite numbers"));
                     }
                 }
+                for i in 0..n - 1 {
+                    let (lo, hi) = quintic_range(&t_s, &p, &rate, &accel, i);
+                    let worst = if lo.is_nan() || hi.is_nan() {
+                        f64::NAN
+                    } else if -lo > hi - 1.0 {
+                        lo
+                    } else {
+                        hi
+                    };
+                    if !(lo >= -PROGRESS_CLIP_TOL && hi <= 1.0 + PROGRESS_CLIP_TOL) {
+                        return Err(CoreError::config(
+                            key,
+                            fmt_val(worst),
+                            format!(
+                                "is the progress the quintic through the given rates reaches between {} and {} of {source}",
+                                rows[i],
+                                rows[i + 1]
+                            ),
+                            "rates and accelerations that keep progress in [0, 1], or no rate columns (monotone interpolation)",
+                        ));
+                    }
+                }
                 TableInterp::Quintic { rate, accel }
             }
         };
         Ok(TableLaw { start_s, t_s, p, interp })
+    }
+
+    /// The C² clamped spline if it stays within its samples' range on every interval, else the
+    /// monotone cubic Hermite with a note naming the first interval where the spline left it.
+    fn cubic_or_monotone(t_s: &[f64], p: &[f64], rows: &[String]) -> Result<TableInterp, CoreError> {
+        let m = clamped_spline_m(t_s, p);
+        for i in 0..t_s.len() - 1 {
+            let (lo, hi) = cubic_range(t_s, p, &m, i);
+            let (a, b) = (p[i].min(p[i + 1]), p[i].max(p[i + 1]));
+            if lo >= a - PROGRESS_CLIP_TOL && hi <= b + PROGRESS_CLIP_TOL {
+                continue;
+            }
+            let reach = if lo.is_nan() {
+                "non-finite values".to_string()
+            } else if a - lo > hi - b {
+                format!("p = {}", fmt_val(lo))
+            } else {
+                format!("p = {}", fmt_val(hi))
+            };
+            let secant: Vec<f64> = (0..t_s.len() - 1).map(|j| (p[j + 1] - p[j]) / (t_s[j + 1] - t_s[j])).collect();
+            let note = format!(
+                "the C² spline through the table leaves its samples between {} and {} ({reach}): progress is \
+                 the monotone cubic (Fritsch–Carlson, C¹: p̈ jumps at the samples) instead; denser samples near \
+                 the steep change give the C² spline",
+                rows[i],
+                rows[i + 1]
+            );
+            return Ok(TableInterp::Monotone { slope: monotone_slopes(&secant), note });
+        }
+        Ok(TableInterp::Cubic { m })
+    }
+
+    /// Why the table is not interpolated as documented first, if it is not (one phrase).
+    pub fn note(&self) -> Option<&str> {
+        match &self.interp {
+            TableInterp::Monotone { note, .. } => Some(note),
+            _ => None,
+        }
     }
 
     /// Progress jet `(p, ṗ [1/s], p̈ [1/s²])` at absolute time `t_s` [s].
@@ -350,6 +430,7 @@ impl TableLaw {
         let i = locate(&self.t_s, x);
         match &self.interp {
             TableInterp::Cubic { m } => cubic_eval(&self.t_s, &self.p, m, i, x),
+            TableInterp::Monotone { slope, .. } => hermite_eval(&self.t_s, &self.p, slope, i, x),
             TableInterp::Quintic { rate, accel } => quintic_eval(&self.t_s, &self.p, rate, accel, i, x),
         }
     }
@@ -362,6 +443,16 @@ impl TableLaw {
     /// Absolute time of the last sample [s].
     pub fn end_s(&self) -> f64 {
         self.start_s + self.t_s[self.t_s.len() - 1]
+    }
+
+    /// Times where the law is less smooth [s]: the first and last sample (inside, the C² spline
+    /// and the quintic only jump in the third derivative), and every sample of the monotone cubic
+    /// (C¹, p̈ jumps there).
+    pub fn breakpoints_s(&self) -> Vec<f64> {
+        match self.interp {
+            TableInterp::Monotone { .. } => self.t_s.iter().map(|t| self.start_s + t).collect(),
+            _ => vec![self.start_s(), self.end_s()],
+        }
     }
 
     /// Number of samples.
@@ -444,15 +535,7 @@ impl SplineLaw {
         y.extend_from_slice(&knots);
         y.push(0.0);
         let secant: Vec<f64> = (0..n1).map(|j| (y[j + 1] - y[j]) / hu).collect();
-        let mut slope = vec![0.0; n1 + 1];
-        for j in 1..n1 {
-            let (a, b) = (secant[j - 1], secant[j]);
-            if a * b > 0.0 {
-                let mean = 0.5 * (a + b);
-                let lim = 3.0 * a.abs().min(b.abs());
-                slope[j] = mean.signum() * mean.abs().min(lim);
-            }
-        }
+        let slope = monotone_slopes(&secant);
         let mut cum = vec![0.0; n1 + 1];
         for j in 0..n1 {
             cum[j + 1] = cum[j] + hu * 0.5 * (y[j] + y[j + 1]) + hu * hu * (slope[j] - slope[j + 1]) / 12.0;
@@ -856,5 +939,92 @@ mod tests {
         let e = SplineLaw::new(0.0, 10.0, vec![1.0, -0.1], "bodies[0].law").unwrap_err().to_string();
         assert!(e.contains("bodies[0].law.knots[1]"), "{e}");
         assert!(SplineLaw::new(0.0, 0.0, vec![1.0, 1.0], "law").is_err());
+    }
+
+    /// Progress over a dense grid of the table's span: (min p, max p, largest backward step).
+    fn sweep_range(l: &TableLaw, t0: f64, t1: f64) -> (f64, f64, f64) {
+        let (mut lo, mut hi, mut back, mut prev) = (f64::MAX, f64::MIN, 0.0f64, f64::NAN);
+        for k in 0..=200_000 {
+            let p = l.progress(t0 + (t1 - t0) * k as f64 / 200_000.0).v;
+            lo = lo.min(p);
+            hi = hi.max(p);
+            if prev.is_finite() {
+                back = back.max(prev - p);
+            }
+            prev = p;
+        }
+        (lo, hi, back)
+    }
+
+    /// B6 of the 0.2 robustness report: monotone samples whose C² spline rings (−0.42..1.42 for
+    /// the mild table, −14.6..269 for the steep one) are interpolated monotonically, within
+    /// [0, 1], with a note; the jet is the derivative of the value (finite differences).
+    #[test]
+    fn table_law_never_leaves_its_samples() {
+        let mild = TableLaw::new(0.0, vec![0.0, 4.0, 5.0, 9.0], vec![0.0, 0.05, 0.95, 1.0], None, "k", "m").unwrap();
+        let steep = TableLaw::new(0.0, vec![0.0, 1.0, 1.01, 19.0], vec![0.0, 0.0, 1.0, 1.0], None, "k", "s").unwrap();
+        for (l, span) in [(&mild, 9.0), (&steep, 19.0)] {
+            // the spline this replaces does leave [0, 1] (the test would pass vacuously otherwise)
+            let m = clamped_spline_m(&l.t_s, &l.p);
+            let spline_hi = (0..l.t_s.len() - 1).map(|i| cubic_range(&l.t_s, &l.p, &m, i).1).fold(0.0, f64::max);
+            assert!(spline_hi > 1.4, "{spline_hi}");
+            let note = l.note().expect("a note");
+            assert!(note.contains("row 2 and row 3") || note.contains("row 1 and row 2"), "{note}");
+            let (lo, hi, back) = sweep_range(l, -1.0, span + 1.0);
+            assert!(lo >= 0.0 && hi <= 1.0 && back <= 1e-15, "{lo} {hi} {back}");
+            assert!(l.breakpoints_s().len() == 4);
+            for k in 1..400 {
+                let t = span * k as f64 / 400.0 + 1e-3;
+                let h = 1e-6;
+                let (j, jp, jm) = (l.progress(t), l.progress(t + h), l.progress(t - h));
+                let scale = 1.0 + j.d.abs();
+                assert!((j.d - (jp.v - jm.v) / (2.0 * h)).abs() < 1e-6 * scale, "t {t}");
+                assert!((j.dd - (jp.d - jm.d) / (2.0 * h)).abs() < 1e-4 * (1.0 + j.dd.abs()), "t {t}");
+            }
+        }
+        // the designed ramp sampled densely keeps the C² spline, no note
+        assert!(sampled(false).note().is_none() && sampled(false).breakpoints_s().len() == 2);
+        // the monotone cubic reproduces a cubic Hermite exactly where its slopes are the cubic's
+        let t = [0.0, 0.4, 1.0];
+        let f = |x: f64| x * x * (3.0 - 2.0 * x);
+        let y = [f(0.0), f(0.4), f(1.0)];
+        let slope = [0.0, 6.0 * 0.4 - 6.0 * 0.16, 0.0];
+        for k in 1..100 {
+            let x = k as f64 / 100.0;
+            let i = locate(&t, x);
+            let j = hermite_eval(&t, &y, &slope, i, x);
+            assert!((j.v - f(x)).abs() < 1e-15 && (j.d - (6.0 * x - 6.0 * x * x)).abs() < 1e-14, "{x}");
+            assert!((j.dd - (6.0 - 12.0 * x)).abs() < 1e-13, "{x}");
+        }
+    }
+
+    /// A quintic through given rates that leaves [0, 1] is refused naming the rows (a 6 m boom
+    /// ran from −3.84 m to 8.98 m); a table spanning 1e300 s is refused, not NaN at t = 0.
+    #[test]
+    fn table_law_refuses_what_cannot_stay_in_range() {
+        let ra = Some((vec![1.0, 1.0], vec![0.0, 0.0]));
+        let e = TableLaw::new(0.0, vec![0.0, 10.0], vec![0.0, 1.0], ra, "bodies.boom.law", "q.csv").unwrap_err();
+        let s = e.to_string();
+        assert!(
+            s.contains("bodies.boom.law") && s.contains("row 1 and row 2 of q.csv") && s.contains("allowed"),
+            "{s}"
+        );
+        // the value named is the excursion the quintic reaches (found independently on a grid)
+        let v: f64 = s.split(':').nth(1).unwrap().trim().split(' ').next().unwrap().parse().unwrap();
+        let grid_max = (0..=10_000)
+            .map(|k| quintic_eval(&[0.0, 10.0], &[0.0, 1.0], &[1.0, 1.0], &[0.0, 0.0], 0, k as f64 * 1e-3).v)
+            .fold(f64::MIN, f64::max);
+        assert!((v - grid_max).abs() < 1e-6 && v > 1.4, "{v} {grid_max}");
+        let ok = Some((vec![0.0, 0.0], vec![0.0, 0.0]));
+        assert!(TableLaw::new(0.0, vec![0.0, 10.0], vec![0.0, 1.0], ok, "k", "x").is_ok());
+        let e = TableLaw::new(0.0, vec![0.0, 1.0, 1e300], vec![0.0, 0.5, 1.0], None, "k", "far.csv");
+        match e {
+            Err(e) => panic!("{e}"),
+            Ok(l) => {
+                assert!(l.note().unwrap().contains("non-finite"), "{:?}", l.note());
+                let j = l.progress(0.5);
+                assert!(j.v.is_finite() && j.d.is_finite() && j.dd.is_finite() && (0.0..=0.5).contains(&j.v));
+            }
+        }
     }
 }
