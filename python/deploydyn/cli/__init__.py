@@ -134,6 +134,15 @@ def _main(argv: Sequence[str] | None = None) -> int:
             return EXIT_USAGE
         except BrokenPipeError:
             return EXIT_OK
+        except MemoryError:
+            # The core refuses an output grid that does not fit before it runs; what is left is
+            # the outputs written after the run (each is written aside and renamed: nothing
+            # half-written remains).
+            err(
+                "out of memory while writing the outputs; allowed: fewer output rows "
+                "(a larger simulation.output_step_s or a shorter t_end_s), or more memory"
+            )
+            return EXIT_FAILED
         except OSError as e:
             err(os_error_line(e))
             return EXIT_FAILED

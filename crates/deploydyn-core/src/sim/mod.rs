@@ -3,6 +3,7 @@
 //! maxima; [`summary`] holds what a run reports about itself; [`batch`] runs many in parallel.
 
 mod batch;
+mod memory;
 mod observer;
 mod runner;
 pub mod summary;

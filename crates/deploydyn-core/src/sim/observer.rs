@@ -83,11 +83,21 @@ impl Observer {
         } else {
             f64::INFINITY
         };
+        let n_values =
+            if opts.keep_rows { n_columns } else { 0 } + if opts.massprops { MASSPROPS_COLUMNS.len() } else { 0 };
+        if n_values > 0 {
+            super::memory::check_fits(n_times, n_values, super::memory::available_bytes(), s.t_end_s, s.output_step_s)?;
+        }
+        let data = super::memory::reserve(if opts.keep_rows { n_times * n_columns } else { 0 }, "timeseries")?;
+        let massprops = match opts.massprops {
+            true => Some(super::memory::reserve(n_times * MASSPROPS_COLUMNS.len(), "mass properties")?),
+            false => None,
+        };
         Ok(Observer {
             model: AttitudeDynamics::new(spec.carrier(), bodies.clone(), spec.orbit(), s.norm_gain_per_s),
             keep_rows: opts.keep_rows,
             n_columns,
-            data: Vec::with_capacity(if opts.keep_rows { n_times * n_columns } else { 0 }),
+            data,
             row: Vec::with_capacity(n_columns),
             prev_angles: None,
             initial_angles: [0.0; 3],
@@ -118,7 +128,7 @@ impl Observer {
             },
             error_q: None,
             cancel: opts.cancel.clone(),
-            massprops: if opts.massprops { Some(Vec::with_capacity(n_times * MASSPROPS_COLUMNS.len())) } else { None },
+            massprops,
             progress: opts.progress.clone(),
         })
     }
