@@ -164,6 +164,11 @@ pub struct OutputSpec {
     /// When the attitude error is taken.
     #[serde(default)]
     pub target_at: TargetAt,
+    /// Length W [s] of the closing window over which the summary reports
+    /// `max_attitude_error_deg`, the largest error from the target over `[t_end − W, t_end]`
+    /// (needs `target_krylov_deg`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_window_s: Option<f64>,
 }
 
 impl Default for OutputSpec {
@@ -173,6 +178,7 @@ impl Default for OutputSpec {
             capture_deg: default_capture(),
             target_krylov_deg: None,
             target_at: TargetAt::default(),
+            target_window_s: None,
         }
     }
 }
@@ -380,6 +386,38 @@ impl ScenarioSpec {
         output_rows(self.simulation.t_end_s, self.simulation.output_step_s)
     }
 
+    /// The times the run observes: every output row and, with `output.target_window_s = W`,
+    /// the integration's own points inside `[t_end − W, t_end]` between the rows (RK4: every step,
+    /// as the loop divides each output interval; DOP853: its dense output at `step_s` spacing),
+    /// where only the attitude error is taken. The flag is true for a row.
+    pub fn observation_times(&self) -> (Vec<f64>, Vec<bool>) {
+        let rows = self.output_times();
+        let Some(w) = self.output.target_window_s else {
+            let n = rows.len();
+            return (rows, vec![true; n]);
+        };
+        let from = self.simulation.t_end_s - w;
+        let h = self.simulation.step_s;
+        let mut times = Vec::with_capacity(rows.len());
+        let mut is_row = Vec::with_capacity(rows.len());
+        times.push(rows[0]);
+        is_row.push(true);
+        for pair in rows.windows(2) {
+            let (ta, tb) = (pair[0], pair[1]);
+            if tb > from {
+                let n = crate::integrate::rk4::steps_for_interval(tb - ta, h);
+                let hi = (tb - ta) / n as f64;
+                for k in 1..n {
+                    times.push(ta + k as f64 * hi);
+                    is_row.push(false);
+                }
+            }
+            times.push(tb);
+            is_row.push(true);
+        }
+        (times, is_row)
+    }
+
     /// Output times `0, Δ, 2Δ, …, t_end` (Δ divides t_end, [`ScenarioSpec::check`]; the last row is t_end itself).
     pub fn output_times(&self) -> Vec<f64> {
         let n = self.n_output_rows() as usize;
@@ -520,6 +558,25 @@ impl ScenarioSpec {
         chk("output.capture_deg", self.output.capture_deg)?;
         if let Some(t) = &self.output.target_krylov_deg {
             vec_finite("output.target_krylov_deg", t)?;
+        }
+        if let Some(w) = self.output.target_window_s {
+            let t_end = self.simulation.t_end_s;
+            if !(w.is_finite() && w > 0.0 && w <= t_end) {
+                return Err(CoreError::config(
+                    "output.target_window_s",
+                    fmt_val(w),
+                    "is not a window within the run",
+                    format!("0 < target_window_s <= simulation.t_end_s = {} s", fmt_val(t_end)),
+                ));
+            }
+            if self.output.target_krylov_deg.is_none() {
+                return Err(CoreError::config(
+                    "output.target_window_s",
+                    fmt_val(w),
+                    "has no effect without output.target_krylov_deg",
+                    "output.target_krylov_deg = [roll, pitch, yaw] with it, or no target_window_s",
+                ));
+            }
         }
         Ok(())
     }

@@ -75,6 +75,13 @@ const TOP_KEYS: &[KeyDoc] = &[
         "wanted attitude relative to O (roll, pitch, yaw); gives final_attitude_error_deg",
     ),
     k("output.target_at", Enum, "", "when the attitude error is taken").choices(&["t_end", "deployment_end"]),
+    k(
+        "output.target_window_s",
+        Float,
+        "s",
+        "closing window [t_end - W, t_end] over which max_attitude_error_deg is taken (needs target_krylov_deg)",
+    )
+    .gt(0.0),
 ];
 
 /// Every key of the scenario contract, in the order of `config show`: the top-level keys, then

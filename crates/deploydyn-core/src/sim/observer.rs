@@ -7,15 +7,17 @@ use crate::dynamics::{AttitudeDynamics, STATE_DIM_IMPULSE};
 use crate::error::CoreError;
 use crate::mass::bodies::Bodies;
 use crate::mass::{CarriedBody, MassPropsProvider, SystemProps};
-use crate::math::{dcm_from_quat, quat_norm2, quat_normalized, quat_to_krylov, unwrap_angle};
+use crate::math::{
+    dcm_from_quat, dcm_row2, krylov_to_quat, quat_mul, quat_norm2, quat_normalized, quat_to_krylov, unwrap_angle,
+};
 use crate::scenario::{ScenarioSpec, TargetAt};
 use crate::torque::{gravity_gradient_b, jacobi_integral, zenith_angle_deg};
 use nalgebra::{Matrix3, Vector3};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 
-/// (the reference for its relative drift).
 /// The Jacobi integral ([`jacobi_integral`]) and its scale, the sum of its terms' magnitudes
+/// (the reference for its relative drift).
 fn jacobi(q: &[f64; 4], w: &Vector3<f64>, theta: &Matrix3<f64>, kr: &Vector3<f64>, rate: f64) -> (f64, f64) {
     let r = dcm_from_quat(q);
     let y = Vector3::new(r[(1, 0)], r[(1, 1)], r[(1, 2)]);
@@ -26,6 +28,24 @@ fn jacobi(q: &[f64; 4], w: &Vector3<f64>, theta: &Matrix3<f64>, kr: &Vector3<f64
         + (0.5 * rate * rate * y.dot(&(theta * y))).abs()
         + (rate * y.dot(kr)).abs();
     (jacobi_integral(q, w, theta, kr, rate), scale)
+}
+
+/// Rotation angle [deg] between the attitude `q` and the target `qt` (both relative to O):
+/// δ = q_t* ∘ q, angle = 2 atan2(|vec δ|, |scalar δ|), accurate near 0° and 180°.
+pub(super) fn error_angle_deg(qt: &[f64; 4], q: &[f64; 4]) -> f64 {
+    let d = quat_mul(&[qt[0], -qt[1], -qt[2], -qt[3]], q);
+    let v = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
+    (2.0 * v.atan2(d[0].abs())).to_degrees()
+}
+
+/// The closing window of `output.target_window_s`: the largest attitude error from the target
+/// over `[from_s, t_end]`, taken at every observed time there (rows and the integration's own
+/// points between them, [`ScenarioSpec::observation_times`]).
+pub(super) struct TargetWindow {
+    pub(super) from_s: f64,
+    pub(super) target_q: [f64; 4],
+    pub(super) max_error_deg: f64,
+    pub(super) samples: u64,
 }
 
 /// Streaming observer of the output rows: computes the derived columns and the summary.
@@ -63,6 +83,12 @@ pub(super) struct Observer {
     pub(super) cancel: Option<Arc<AtomicBool>>,
     pub(super) massprops: Option<Vec<f64>>,
     pub(super) progress: Option<Arc<AtomicU64>>,
+    /// Whether the observed time at each call is an output row (empty: every call is one).
+    pub(super) is_row: Vec<bool>,
+    pub(super) calls: usize,
+    pub(super) window: Option<TargetWindow>,
+    /// |ω − ω_O| at the last row [rad/s], ω_O the orbital frame's rate in B.
+    pub(super) final_rate_rel_orbital: f64,
 }
 
 impl Observer {
@@ -73,6 +99,7 @@ impl Observer {
         opts: &RunOptions,
         n_columns: usize,
         n_times: usize,
+        is_row: Vec<bool>,
     ) -> Result<Self, CoreError> {
         let s = &spec.simulation;
         let gg = if spec.torque.gravity_gradient { Some(spec.orbit().rate_rad_s) } else { None };
@@ -130,6 +157,21 @@ impl Observer {
             cancel: opts.cancel.clone(),
             massprops,
             progress: opts.progress.clone(),
+            is_row: if is_row.iter().all(|&r| r) { vec![] } else { is_row },
+            calls: 0,
+            window: match (spec.output.target_window_s, spec.output.target_krylov_deg) {
+                (Some(w), Some(a)) => {
+                    let a = a.map(f64::to_radians);
+                    Some(TargetWindow {
+                        from_s: s.t_end_s - w,
+                        target_q: krylov_to_quat(a[0], a[1], a[2]),
+                        max_error_deg: 0.0,
+                        samples: 0,
+                    })
+                }
+                _ => None,
+            },
+            final_rate_rel_orbital: f64::NAN,
         })
     }
 
@@ -152,9 +194,20 @@ impl Observer {
         if let Some(p) = &self.progress {
             p.store(t.to_bits(), Ordering::Relaxed);
         }
-        let props = self.model.system_props(t)?;
         let q = [y[0], y[1], y[2], y[3]];
         let qn = quat_normalized(&q);
+        if let Some(win) = &mut self.window {
+            if t >= win.from_s {
+                win.max_error_deg = win.max_error_deg.max(error_angle_deg(&win.target_q, &qn));
+                win.samples += 1;
+            }
+        }
+        let call = self.calls;
+        self.calls += 1;
+        if !self.is_row.is_empty() && !self.is_row[call] {
+            return Ok(()); // a point of the integration inside the target window, not a row
+        }
+        let props = self.model.system_props(t)?;
         let raw = quat_to_krylov(&qn);
         let ang = match self.prev_angles {
             None => {
@@ -186,6 +239,7 @@ impl Observer {
         }
         let deg = ang.map(f64::to_degrees);
         self.last = FinalState { t_s: t, q, krylov_deg: deg, omega_rad_s: [w.x, w.y, w.z] };
+        self.final_rate_rel_orbital = (w - self.model.orbit.rate_rad_s * dcm_row2(&qn)).norm();
         self.n_rows += 1;
         let mut gg_vals = None;
         if let Some(rate) = self.gg {

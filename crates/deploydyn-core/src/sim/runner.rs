@@ -12,7 +12,7 @@ use crate::integrate::Avx2;
 use crate::integrate::{OdeSystem, SolveError, SolveStats};
 use crate::mass::bodies::Bodies;
 use crate::mass::{CarriedBody, KindName, MassPropsProvider};
-use crate::math::{krylov_to_quat, quat_mul, quat_normalized};
+use crate::math::{krylov_to_quat, quat_normalized};
 use crate::scenario::{Method, ScenarioSpec};
 use crate::torque::TorqueTerm;
 use nalgebra::Vector3;
@@ -59,9 +59,10 @@ pub fn run_with(
     let a = spec.initial.krylov_angles_deg.map(f64::to_radians);
     let y0 = AttitudeDynamics::new(spec.carrier(), crate::mass::NoBodies, orbit, s.norm_gain_per_s)
         .initial_state(krylov_to_quat(a[0], a[1], a[2]), Vector3::from(spec.initial.rate_rel_orbital_rad_s));
-    let times = spec.output_times();
+    let (times, is_row) = spec.observation_times();
+    let n_rows = spec.n_output_rows() as usize;
     let columns = crate::columns::run_columns(&bodies, spec.torque.gravity_gradient);
-    let mut obs = Observer::new(spec, &bodies, opts, columns.len(), times.len())?;
+    let mut obs = Observer::new(spec, &bodies, opts, columns.len(), n_rows, is_row)?;
     let breakpoints: Vec<f64> = bodies.breakpoints_s().into_iter().filter(|&b| b > 0.0 && b < s.t_end_s).collect();
     let start = Instant::now();
     let (result, props_evals) =
@@ -111,6 +112,12 @@ pub fn run_with(
             jacobi_rel_drift: if obs.gg.is_some() { jacobi_rel } else { None },
             libration,
             attitude_error: attitude_error(spec, &obs),
+            final_rate_rel_orbital_rad_s: obs.final_rate_rel_orbital,
+            target_window: obs
+                .window
+                .as_ref()
+                .filter(|w| w.samples > 0)
+                .map(|w| (w.max_error_deg, spec.output.target_window_s.unwrap_or(0.0), w.samples)),
             warnings,
         },
         columns,
@@ -289,10 +296,7 @@ fn attitude_error(spec: &ScenarioSpec, obs: &Observer) -> Option<(f64, f64)> {
         (Some(a), Some((t, q))) if obs.n_rows > 0 => {
             let a = a.map(f64::to_radians);
             let qt = krylov_to_quat(a[0], a[1], a[2]);
-            // δ = q_t* ∘ Λ; angle = 2 atan2(|vec δ|, |scalar δ|): accurate near 0 and 180 deg.
-            let d = quat_mul(&[qt[0], -qt[1], -qt[2], -qt[3]], &quat_normalized(&q));
-            let v = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
-            Some(((2.0 * v.atan2(d[0].abs())).to_degrees(), t))
+            Some((super::observer::error_angle_deg(&qt, &quat_normalized(&q)), t))
         }
         _ => None,
     }

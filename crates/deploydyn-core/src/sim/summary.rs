@@ -131,6 +131,12 @@ pub struct Summary {
     /// Rotation angle [deg] between B and `output.target_krylov_deg` (relative to O) at the
     /// time `output.target_at` names, and that time [s].
     pub attitude_error: Option<(f64, f64)>,
+    /// |ω − ω_O| at the last row [rad/s]: the rate relative to the orbital frame that attitude
+    /// control must remove at hand-over (NaN for a run without rows).
+    pub final_rate_rel_orbital_rad_s: f64,
+    /// With `output.target_window_s`: the largest attitude error [deg] from the target over the
+    /// closing window, the window W [s] and the number of observed times in it.
+    pub target_window: Option<(f64, f64, u64)>,
     /// Warnings (one line each, `key.path: what`).
     pub warnings: Vec<String>,
 }
@@ -198,6 +204,15 @@ impl Summary {
                 o.insert("final_attitude_error_deg".into(), json!(e));
                 o.insert("attitude_error_t_s".into(), json!(t));
             }
+            if let Some((e, w, n)) = self.target_window {
+                o.insert("max_attitude_error_deg".into(), json!(e));
+                o.insert("target_window_s".into(), json!(w));
+                o.insert("target_window_samples".into(), json!(n));
+            }
+            o.insert(
+                "final_rate_rel_orbital_rad_s".into(),
+                opt(Some(self.final_rate_rel_orbital_rad_s).filter(|x| x.is_finite())),
+            );
             if let Some(l) = &self.libration {
                 o.insert(
                     "libration".into(),
