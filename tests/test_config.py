@@ -456,3 +456,133 @@ def test_a_body_law_before_its_body_says_what_is_wrong(tmp_path: Path) -> None:
     with pytest.raises(dd.ConfigError) as info:
         dd.Scenario.from_toml(bad)
     assert "opens" not in str(info.value)
+
+
+# ---------------------------------------------------------------------------------------------
+# The carrier a scenario file leaves out (issue 20, section 2)
+# ---------------------------------------------------------------------------------------------
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+#: The gg_boom example (deploying 10-130 s), coarse, without its [spacecraft] table (a 40 kg carrier).
+_QUICK = {"simulation": "[simulation]\nt_end_s = 140.0\nstep_s = 0.01\noutput_step_s = 1.0\n"}
+
+
+def _without_spacecraft(spacecraft: str = "") -> str:
+    """examples/gg_boom.toml with its [spacecraft] table replaced by ``spacecraft`` (TOML text,
+    "" for none) and a 140 s run at a 10 ms step."""
+    out, skip = [], False
+    for line in (EXAMPLES / "gg_boom.toml").read_text().splitlines():
+        if line.startswith("["):
+            skip = line.strip() in ("[spacecraft]", "[simulation]")
+        if not skip:
+            out.append(line)
+    return spacecraft + "\n".join(out) + "\n" + _QUICK["simulation"]
+
+
+def test_a_file_without_spacecraft_warns_naming_the_paper_values(tmp_path: Path) -> None:
+    p = tmp_path / "nosc.toml"
+    p.write_text(_without_spacecraft())
+    sc = dd.Scenario.from_toml(p)
+    (note,) = sc.input_warnings
+    assert note == (
+        "spacecraft: the scenario file has no [spacecraft] table, so the paper's carrier values are used "
+        "(mass_kg = 55.0 kg, inertia_kgm2 = [4.0, 4.0, 6.0] kg m^2); give them in [spacecraft], "
+        'or write from = "paper" in [spacecraft] to choose the paper\'s carrier'
+    )
+    assert sc.warnings[0] == note
+    assert sc.get("spacecraft.mass_kg") == 55.0  # the values the note names are the ones used
+    with pytest.warns(dd.DeploydynWarning) as seen:
+        res = dd.simulate(sc)
+    assert [str(w.message) for w in seen] == [note]
+    assert res.summary["warnings"] == [note]
+    # quiet, but still in the summary
+    assert dd.simulate(sc, warn=False).summary["warnings"] == [note]
+    # the same text as a string, and kept by --set-like changes and by pickling
+    assert dd.Scenario.from_toml_str(p.read_text()).input_warnings == [note]
+    assert sc.with_changes({"simulation.t_end_s": 10.0}).input_warnings == [note]
+    assert pickle.loads(pickle.dumps(sc)).input_warnings == [note]
+
+
+def test_a_partial_spacecraft_table_names_only_the_values_it_leaves_out() -> None:
+    sc = dd.Scenario.from_toml_str(_without_spacecraft('[spacecraft]\nname = "BUS"\nmass_kg = 40.0\n'))
+    (note,) = sc.input_warnings
+    assert note.startswith("spacecraft.inertia_kgm2: the scenario file's [spacecraft] leaves out inertia_kgm2, ")
+    assert "(inertia_kgm2 = [4.0, 4.0, 6.0] kg m^2)" in note and "mass_kg" not in note
+    # giving the left-out key (a --set) makes the note go; another change keeps it
+    assert sc.with_changes({"spacecraft.inertia_kgm2": [1.0, 1.0, 1.5]}).input_warnings == []
+    assert sc.with_changes({"spacecraft.mass_kg": 41.0}).input_warnings == [note]
+    none = dd.Scenario.from_toml_str(_without_spacecraft())
+    assert "(inertia_kgm2 = [4.0, 4.0, 6.0] kg m^2)" in none.with_changes({"spacecraft.mass_kg": 41.0}).input_warnings[0]
+    assert none.with_changes({"spacecraft.from": "paper"}).input_warnings == []
+    assert none.with_changes({"spacecraft.mass_kg": 41.0, "spacecraft.inertia_kgm2": [1, 1, 1.5]}).input_warnings == []
+
+
+@pytest.mark.parametrize(
+    "table",
+    ['[spacecraft]\nfrom = "paper"\n', '[spacecraft]\nfrom = "paper"\nmass_kg = 60.0\n',
+     "[spacecraft]\nmass_kg = 40.0\ninertia_kgm2 = [1.8, 2.2, 1.4]\n"],
+    ids=["from-paper", "from-paper-and-a-mass", "own-values"],
+)  # fmt: skip
+def test_an_explicit_carrier_does_not_warn(tmp_path: Path, table: str) -> None:
+    sc = dd.Scenario.from_toml_str(_without_spacecraft(table))
+    assert sc.input_warnings == [] and sc.warnings == []
+    assert "from" not in sc.to_dict()["spacecraft"]  # Python's key: the core never sees it
+    assert dd.Scenario.from_toml_str(sc.to_toml()) == sc  # to_toml writes the values themselves
+    res = dd.simulate(sc)  # no DeploydynWarning (pytest's filterwarnings = error)
+    assert res.summary["warnings"] == []
+    if "mass_kg = 60.0" in table:
+        assert sc.get("spacecraft.mass_kg") == 60.0 and sc.get("spacecraft.inertia_kgm2") == [4.0, 4.0, 6.0]
+
+
+@pytest.mark.parametrize(
+    ("value", "problem"),
+    [('"papr"', "'papr' is not a known choice (did you mean 'paper'?)"), ("1", "1 is a integer, expected a string"),
+     ('"file.toml"', "'file.toml' is not a known choice")],
+)  # fmt: skip
+def test_a_bad_carrier_choice_is_refused(value: str, problem: str) -> None:
+    with pytest.raises(dd.ConfigError) as info:
+        dd.Scenario.from_toml_str(_without_spacecraft(f"[spacecraft]\nfrom = {value}\n"))
+    assert info.value.key == "spacecraft.from"
+    assert str(info.value).startswith(f"spacecraft.from: {problem}; allowed: \"paper\"")
+
+
+def test_dicts_the_paper_and_shipped_examples_do_not_warn() -> None:
+    """The Python API's dicts are patches on the paper scenario (documented): no note; nor the
+    built-in paper scenario, nor any shipped scenario (sweeps and designs: their base)."""
+    assert dd.Scenario.paper().input_warnings == []
+    assert dd.Scenario.from_dict({"simulation": {"t_end_s": 10.0}}).input_warnings == []
+    from deploydyn.design.spec import DesignSpec
+    from deploydyn.sweeps.spec import Sweep
+
+    seen = 0
+    for p in sorted(EXAMPLES.glob("*.toml")):
+        text = p.read_text()
+        if tomllib.loads(text).get("base") is None:
+            assert dd.Scenario.from_toml(p).input_warnings == [], p.name
+        elif "[free]" in text:
+            assert DesignSpec.from_file(p).base.input_warnings == [], p.name
+        else:
+            assert Sweep.from_file(p).base.input_warnings == [], p.name
+        seen += 1
+    assert seen >= 9
+
+
+def test_the_cli_prints_the_carrier_warning_and_writes_it_to_the_summary(tmp_path: Path) -> None:
+    from conftest import run_cli
+
+    p = tmp_path / "nosc.toml"
+    p.write_text(_without_spacecraft())
+    proc = run_cli("run", str(p), "--out", str(tmp_path / "out"), "--no-figures", "--no-report", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stderr.splitlines()
+    assert [ln for ln in lines if "spacecraft" in ln] == [
+        "deploydyn: warning: spacecraft: the scenario file has no [spacecraft] table, so the paper's carrier "
+        "values are used (mass_kg = 55.0 kg, inertia_kgm2 = [4.0, 4.0, 6.0] kg m^2); give them in [spacecraft], "
+        'or write from = "paper" in [spacecraft] to choose the paper\'s carrier'
+    ]
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["warnings"][0].startswith("spacecraft: the scenario file has no [spacecraft] table")
+    # --set spacecraft.from=paper is the same choice; the paper scenario has no note
+    proc = run_cli("run", str(p), "--out", str(tmp_path / "o2"), "--no-figures", "--no-report", "--quiet",
+                   "--set", "spacecraft.from=paper")  # fmt: skip
+    assert proc.returncode == 0 and "spacecraft" not in proc.stderr, proc.stderr
+    assert json.loads((tmp_path / "o2" / "summary.json").read_text())["warnings"] == []

@@ -82,6 +82,9 @@ def _summary(
         "message": core.pop("message", None),
     }
     out.update(core)
+    notes = scenario.input_warnings if scenario is not None else []
+    if notes:  # Python's own (the carrier a scenario file leaves out) before the core's
+        out["warnings"] = notes + list(out.get("warnings") or [])
     if n_rows is not None:
         out["n_rows"] = int(n_rows)
         out["columns"] = list(columns) if columns is not None else list(COLUMNS)

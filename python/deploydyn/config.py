@@ -10,6 +10,10 @@ with the key path, "did you mean", resolving relative file paths::
 
 A scenario without an ``[antenna]`` table and without ``[[bodies]]`` is a rigid body with fixed
 geometry; ``[deployment]`` without ``[antenna]`` is an error (it would have no effect).
+
+A scenario *file* that leaves out the carrier's ``mass_kg`` or ``inertia_kgm2`` gets the paper's
+(55 kg) values with a warning naming them, unless its ``[spacecraft]`` table says
+``from = "paper"``: that key is Python's (read and removed here, the core never sees it).
 """
 
 from __future__ import annotations
@@ -250,6 +254,8 @@ def reference_markdown() -> str:
         default = "required" if k.required else ("—" if k.default is None else f"`{json.dumps(k.default)}`")
         kinds = f" ({', '.join(k.kinds)})" if k.kinds and k.path not in ("bodies.*.name", "bodies.*.kind") else ""
         rows.append(f"| `{k.path}`{kinds} | {k.unit or '—'} | {default} | {k.range_doc()} | {k.doc} |")
+        if k.path == _LAST_SPACECRAFT_KEY:
+            rows.append(f"| `spacecraft.{CARRIER_FROM_KEY}` | — | — | {_CARRIER_FROM_RANGE} | {_CARRIER_FROM_DOC} |")
     return "\n".join(rows) + "\n"
 
 
@@ -305,6 +311,10 @@ def json_schema() -> dict[str, Any]:
             "additionalProperties": False,
             "properties": {name: _json_type(k) for name, k in keys.items()},
         }
+    props["spacecraft"]["properties"][CARRIER_FROM_KEY] = {
+        "enum": list(CARRIER_FROM_CHOICES),
+        "description": f"{_CARRIER_FROM_DOC}; allowed: {_carrier_from_allowed()}",
+    }
     variants = []
     for kind in BODY_KINDS:
         kprops: dict[str, Any] = {}
@@ -352,7 +362,71 @@ def _paper_dict() -> dict[str, Any]:
 
 
 # --------------------------------------------------------------------------------------------
-# Resolution (names, types, defaults) and validation (the core)
+# The carrier a scenario file leaves out (Python's rule: the core fills every key silently)
+# --------------------------------------------------------------------------------------------
+#: ``[spacecraft] from = "paper"``: the file chooses the paper's carrier for the keys it leaves
+#: out. Not a key of the core's schema: it is removed before the scenario reaches the core.
+CARRIER_FROM_KEY = "from"
+CARRIER_FROM_CHOICES: tuple[str, ...] = ("paper",)
+#: The carrier's keys whose silent default changes the physics (name and id only label outputs).
+CARRIER_KEYS: tuple[str, ...] = ("mass_kg", "inertia_kgm2")
+_LAST_SPACECRAFT_KEY = "spacecraft.id"
+_CARRIER_FROM_RANGE = '"paper"'
+_CARRIER_FROM_DOC = (
+    "the carrier's mass_kg and inertia_kgm2 that [spacecraft] leaves out are the paper's, chosen on "
+    "purpose: without it a scenario file that leaves them out runs with a warning naming the values"
+)
+
+
+def _carrier_from_allowed() -> str:
+    return '"paper" (the paper\'s values for the [spacecraft] keys the file leaves out)'
+
+
+def _take_carrier_choice(user: Any) -> tuple[Any, bool]:
+    """``user`` without ``spacecraft.from`` (a shallow copy when it had one) and whether the
+    file chose the paper's carrier with it; a bad value is a ConfigError."""
+    if not isinstance(user, Mapping) or not isinstance(user.get("spacecraft"), Mapping):
+        return user, False
+    sc = user["spacecraft"]
+    if CARRIER_FROM_KEY not in sc:
+        return user, False
+    v = sc[CARRIER_FROM_KEY]
+    path = f"spacecraft.{CARRIER_FROM_KEY}"
+    if not isinstance(v, str):
+        raise ConfigError(path, v, f"is a {_type_name(v)}, expected a string", _carrier_from_allowed())
+    if v not in CARRIER_FROM_CHOICES:
+        raise ConfigError(path, v, f"is not a known choice{_suggest(v.lower(), CARRIER_FROM_CHOICES)}", _carrier_from_allowed())
+    out = dict(user)
+    out["spacecraft"] = {k: x for k, x in sc.items() if k != CARRIER_FROM_KEY}
+    return out, True
+
+
+def _carrier_left_out(user: Any) -> tuple[str, ...]:
+    """The :data:`CARRIER_KEYS` that the file's ``[spacecraft]`` (or its absence) leaves out."""
+    sc = user.get("spacecraft") if isinstance(user, Mapping) else None
+    given = sc if isinstance(sc, Mapping) else {}
+    return tuple(k for k in CARRIER_KEYS if k not in given)
+
+
+def carrier_warning(left_out: Sequence[str], resolved: Mapping[str, Any], *, table: bool = True) -> str | None:
+    """The warning for carrier keys a scenario file left out (None for none), naming the values
+    taken (the resolved scenario's: the paper's); ``table=False`` when it has no ``[spacecraft]``."""
+    if not left_out:
+        return None
+    sc = resolved.get("spacecraft") or {}
+    values = ", ".join(f"{k} = {_toml_value(sc.get(k))} {SCHEMA['spacecraft'][k].unit}".rstrip() for k in left_out)
+    if not table:
+        what = "spacecraft: the scenario file has no [spacecraft] table"
+    else:
+        what = f"spacecraft.{left_out[0]}: the scenario file's [spacecraft] leaves out " + " and ".join(left_out)
+    return (
+        f"{what}, so the paper's carrier values are used ({values}); give them in [spacecraft], "
+        f'or write from = "paper" in [spacecraft] to choose the paper\'s carrier'
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# Resolution (names, types and defaults) and validation (the core)
 # --------------------------------------------------------------------------------------------
 def _resolve_table(table: str, given: Any, defaults: Mapping[str, Any]) -> dict[str, Any]:
     if not isinstance(given, Mapping):
@@ -439,7 +513,8 @@ def _resolve_body(i: int, b: Any, base_dir: str | None) -> dict[str, Any]:
 
 def _resolve(user: Any, base_dir: str | None = None) -> tuple[dict[str, Any], list[str]]:
     """Names, types and defaults in Python; every rule in the core (once): the resolved dict and
-    the core's warnings."""
+    the core's warnings (``spacecraft.from`` is accepted and dropped: the core has no such key)."""
+    user, _ = _take_carrier_choice(user)
     out = _resolve_only(user, base_dir)
     warnings = _core.validate(json.dumps(out, allow_nan=False), DEFAULT_MAX_ROWS * 1000)
     return out, list(warnings)
@@ -513,7 +588,7 @@ def _toml_hint(text: str, err: Exception) -> str:
 class Scenario:
     """A validated, fully resolved scenario (immutable: the changing methods return new ones)."""
 
-    __slots__ = ("_d", "_warnings")
+    __slots__ = ("_d", "_warnings", "_carrier")
 
     def __init__(
         self, resolved: dict[str, Any], *, _validated: bool = False, _warnings: list[str] | None = None
@@ -523,14 +598,30 @@ class Scenario:
             self._d, self._warnings = resolved, _warnings
         else:
             self._d, self._warnings = _resolve(resolved)
+        # Python's own warning: the carrier keys a scenario file left out ("" first: no table).
+        self._carrier: tuple[str, ...] = ()
 
     @property
     def warnings(self) -> list[str]:
-        """What the core finds allowed but probably not meant (a programme cut off by
-        ``t_end_s``, one that never starts); each run repeats them in its summary."""
+        """What is allowed but probably not meant: the carrier a scenario file leaves out
+        (:attr:`input_warnings`), then the core's (a programme cut off by ``t_end_s``, one
+        that never starts); each run repeats them in its summary."""
         if self._warnings is None:  # made from an already checked dict: ask the core once
             self._warnings = list(_core.validate(self.to_json(), DEFAULT_MAX_ROWS * 1000))
-        return list(self._warnings)
+        return self.input_warnings + list(self._warnings)
+
+    @property
+    def input_warnings(self) -> list[str]:
+        """The warnings about the input that only Python finds, not the core (which the run's
+        summary repeats): a scenario file that leaves out the carrier's ``mass_kg`` or
+        ``inertia_kgm2`` without ``[spacecraft] from = "paper"``."""
+        table = not (self._carrier and self._carrier[0] == "")
+        note = carrier_warning([k for k in self._carrier if k], self._d, table=table)
+        return [note] if note else []
+
+    def _with_carrier(self, left_out: Sequence[str]) -> Scenario:
+        self._carrier = tuple(left_out)
+        return self
 
     # -- constructors ----------------------------------------------------------------------
     @classmethod
@@ -539,12 +630,22 @@ class Scenario:
         return cls.from_dict(_paper_dict())
 
     @classmethod
-    def from_dict(cls, d: Mapping[str, Any], *, base_dir: str | None = None) -> Scenario:
+    def from_dict(cls, d: Mapping[str, Any], *, base_dir: str | None = None, file: bool = False) -> Scenario:
         """Validate ``d`` (missing keys and tables filled from the paper scenario, except
         ``antenna`` and ``deployment``: without them there is no ring). Relative file paths of
-        ``[[bodies]]`` resolve against ``base_dir`` (the scenario file's folder)."""
-        resolved, warnings = _resolve(d, base_dir)
-        return cls(resolved, _validated=True, _warnings=warnings)
+        ``[[bodies]]`` resolve against ``base_dir`` (the scenario file's folder).
+
+        ``file=True`` (what :meth:`from_toml` does) treats ``d`` as a scenario file's tables: one
+        that leaves out the carrier's ``mass_kg`` or ``inertia_kgm2`` warns (:attr:`warnings`,
+        the run's ``summary["warnings"]``) unless ``d["spacecraft"]["from"] == "paper"``."""
+        user, chosen = _take_carrier_choice(d)
+        resolved, warnings = _resolve(user, base_dir)
+        sc = cls(resolved, _validated=True, _warnings=warnings)
+        if file and not chosen:
+            left = _carrier_left_out(user)
+            no_table = not isinstance(user.get("spacecraft"), Mapping)
+            sc._with_carrier((("",) if no_table else ()) + left)
+        return sc
 
     @classmethod
     def from_toml(cls, path: str | os.PathLike[str]) -> Scenario:
@@ -578,7 +679,7 @@ class Scenario:
                 message=f"{p}: nests tables or arrays deeper than {MAX_DEPTH} levels; allowed: at most "
                 f"{MAX_DEPTH} levels (a scenario needs 4)",
             )
-        return cls.from_dict(data, base_dir=os.path.dirname(os.path.abspath(p)))
+        return cls.from_dict(data, base_dir=os.path.dirname(os.path.abspath(p)), file=True)
 
     @classmethod
     def from_toml_str(cls, text: str) -> Scenario:
@@ -586,7 +687,7 @@ class Scenario:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:
             raise ConfigError("scenario", message=f"scenario: invalid TOML ({e}){_toml_hint(text, e)}") from None
-        return cls.from_dict(data)
+        return cls.from_dict(data, file=True)
 
     # -- views -----------------------------------------------------------------------------
     @property
@@ -661,7 +762,8 @@ class Scenario:
             keypath.assign(d, path, value)
         if "antenna" in items and items["antenna"] is None and "deployment" not in items:
             d["deployment"] = None  # the ring's timing goes with the ring
-        return Scenario.from_dict(d)
+        out = Scenario.from_dict(d)
+        return out._with_carrier(_carrier_after(self._carrier, items))
 
     def check_limits(self, max_rows: int = DEFAULT_MAX_ROWS) -> None:
         """Refuse runaway runs: too many output rows or RK4 steps (raises ConfigError).
@@ -711,11 +813,24 @@ class Scenario:
 
     def __getstate__(self) -> dict[str, Any]:
         # a copy: pickling must not hand out the internal (immutable) dict
-        return {"d": copy.deepcopy(self._d)}
+        return {"d": copy.deepcopy(self._d), "carrier": list(self._carrier)}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self._d = state["d"]
         self._warnings = None
+        self._carrier = tuple(state.get("carrier") or ())
+
+
+def _carrier_after(left_out: tuple[str, ...], changes: Mapping[str, Any]) -> tuple[str, ...]:
+    """The carrier keys still left out after ``with_changes(changes)``: a change of a key (or of
+    the whole ``spacecraft`` table, or ``spacecraft.from = "paper"``) is a choice of it."""
+    if not left_out:
+        return ()
+    paths = {str(p).replace(" ", "") for p in changes}
+    if "spacecraft" in paths or f"spacecraft.{CARRIER_FROM_KEY}" in paths:
+        return ()
+    keep = tuple(k for k in left_out if k and f"spacecraft.{k}" not in paths)
+    return (("",) if "" in left_out else ()) + keep if keep else ()
 
 
 def scenario_bodies(sc: Mapping[str, Any]) -> list[dict[str, Any]]:
