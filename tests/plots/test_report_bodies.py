@@ -360,3 +360,165 @@ def test_the_scenario_table_of_a_multi_body_run_is_readable(panels: dd.Result, b
     assert "[[bodies]] panel_px (hinge)" in report.report_html(panels)
     gg_table = report.report_html(boom_gg).split('<table class="scenario">')[1].split("</table>")[0]
     assert "True" not in gg_table and "<td class=num>true</td>" in gg_table
+
+
+# ---------------------------------------------------------------------------------------------
+# Animation frames: dense during the deployments, the caption's times (issue 20, section 3)
+# ---------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def boom_gg_fine() -> dd.Result:
+    """gg_boom_capture over two orbits with a 1 s output step (11 641 rows; boom out 10-130 s)."""
+    return _run("gg_boom_capture", **{"simulation.t_end_s": 11640.0, "simulation.output_step_s": 1.0})
+
+
+def _caption(res: dd.Result) -> str:
+    text = report.report_html(res)
+    a = text.index(f"{report.N_FRAMES} frames")
+    return text[a : text.index("▶ Play animates", a)].strip()
+
+
+def test_frames_are_dense_during_the_deployment_and_the_caption_gives_its_times(boom_gg_fine: dd.Result) -> None:
+    res = boom_gg_fine
+    geo = report.spacecraft_geometry(res)
+    t, rows = geo["t"], geo["rows"]
+    assert len(rows) == report.N_FRAMES and rows[0] == 0 and rows[-1] == len(res) - 1
+    np.testing.assert_array_equal(t, res.t[rows])  # output rows, not interpolated times
+    during = np.count_nonzero((t >= 10.0) & (t <= 130.0))
+    assert during >= math.ceil(report.DENSE_SHARE * report.N_FRAMES) == 73
+    inside = t[(t >= 10.0) & (t <= 130.0)]
+    assert inside[0] == 10.0 and inside[-1] == 130.0 and np.diff(inside).max() <= 2.0
+    after = t[t > 130.0]
+    assert len(after) == report.N_FRAMES - during - 1  # the rest (and t = 0 before the start)
+    assert np.diff(after).max() <= 1.2 * (11640.0 - 130.0) / len(after)  # spread evenly
+    cap = _caption(res)
+    assert cap.startswith(f"{report.N_FRAMES} frames: {during} during the deployment (boom 10–130 s), "
+                          f"{report.N_FRAMES - during} over the rest of the run.")  # fmt: skip
+    assert cap.endswith("The view opens at t = 130 s, the end of the deployment.")
+    assert t[geo["open"]] == 130.0
+
+
+def test_a_coarse_output_step_says_the_deployment_has_few_rows(boom_gg: dd.Result) -> None:
+    """The shipped 60 s output step: 10-130 s holds the rows at 60 and 120 s only; both are
+    frames, and the caption says so instead of claiming the deployment ended at a later frame."""
+    geo = report.spacecraft_geometry(boom_gg)
+    assert {60.0, 120.0} <= set(geo["t"].tolist()) and len(geo["rows"]) == report.N_FRAMES
+    cap = _caption(boom_gg)
+    assert "2 during the deployment (boom 10–130 s)" in cap
+    assert "The deployment spans only 2 output rows (output_step_s = 60 s), all of them frames" in cap
+    assert cap.endswith("The view opens at t = 180 s, the first frame after the end of the deployment (t = 130 s).")
+
+
+def test_every_deployment_gets_its_frames(panels: dd.Result) -> None:
+    """Two panels out at 10-30 s, the ring at 60-360 s of a 400 s run (1 s rows): the short
+    panel deployment gets a fair share, not 20/320 of it."""
+    geo = report.spacecraft_geometry(panels)
+    t = geo["t"]
+    assert len(t) == report.N_FRAMES
+    in_panels = np.count_nonzero((t >= 10.0) & (t <= 30.0))
+    in_ring = np.count_nonzero((t >= 60.0) & (t <= 360.0))
+    assert in_panels == 21  # every row of 10-30 s: fewer rows than its share, the rest go to the ring
+    assert in_ring >= 60 and in_panels + in_ring >= math.ceil(report.DENSE_SHARE * report.N_FRAMES)
+    assert np.count_nonzero((t > 30.0) & (t < 60.0)) >= 1 and np.count_nonzero(t > 360.0) >= 1
+    cap = _caption(panels)
+    assert f"{in_panels + in_ring} during the deployment (panel_mx 10–30 s, panel_px 10–30 s, antenna 60–360 s)" in cap
+    assert cap.endswith("The view opens at t = 360 s, the end of the deployment.")
+
+
+def test_a_run_that_deploys_throughout_keeps_evenly_spread_frames() -> None:
+    fast = dd.simulate(dd.Scenario.paper().with_changes({**FASTER, "simulation.t_end_s": 300.0, "simulation.output_step_s": 0.5}))
+    rows = report.frame_rows(fast)
+    np.testing.assert_array_equal(rows, np.unique(np.round(np.linspace(0, len(fast) - 1, report.N_FRAMES)).astype(int)))
+    rigid = dd.simulate(dd.Scenario.paper().with_changes({**FASTER, "antenna": None, "simulation.output_step_s": 0.5}))
+    np.testing.assert_array_equal(report.frame_rows(rigid), rows)
+    assert "121 frames spread evenly over the run." in report.report_html(rigid)
+
+
+# ---------------------------------------------------------------------------------------------
+# A body drawn as a marker (a table body): its centre-of-mass track and inertia ellipsoid
+# (issue 20, section 3)
+# ---------------------------------------------------------------------------------------------
+def _rotation(seed: int) -> np.ndarray:
+    q, r = np.linalg.qr(np.random.default_rng(seed).normal(size=(3, 3)))
+    q = q * np.sign(np.diag(r))
+    return q if np.linalg.det(q) > 0 else -q
+
+
+def test_inertia_ellipsoid_inverts_a_known_ellipsoids_inertia() -> None:
+    m, semi = 3.0, np.array([1.2, 0.5, 0.2])
+    # the uniform solid ellipsoid's inertia, checked here against a cloud of points inside it
+    # (independent of the closed form I_1 = m (a_2^2 + a_3^2) / 5)
+    rng = np.random.default_rng(1)
+    p = rng.uniform(-1.0, 1.0, size=(400_000, 3))
+    p = p[(p**2).sum(axis=1) <= 1.0] * semi
+    cloud = m * (np.mean((p**2).sum(axis=1)) * np.eye(3) - (p.T @ p) / len(p))
+    closed = m / 5.0 * np.diag([semi[1] ** 2 + semi[2] ** 2, semi[0] ** 2 + semi[2] ** 2, semi[0] ** 2 + semi[1] ** 2])
+    np.testing.assert_allclose(cloud, closed, atol=0.01 * closed.max())
+    rot = _rotation(7)
+    got = report.inertia_ellipsoid(m, rot @ closed @ rot.T)
+    assert got is not None
+    s, axes = got
+    np.testing.assert_allclose(np.sort(s), np.sort(semi), rtol=1e-12)
+    # the same ellipsoid: its shape matrix A diag(s^2) A^T is R diag(semi^2) R^T
+    np.testing.assert_allclose(axes @ np.diag(s**2) @ axes.T, rot @ np.diag(semi**2) @ rot.T, atol=1e-12)
+    # a thin rod (no axial moment): a zero semi-axis and sqrt(5/12) L along it
+    rod = report.inertia_ellipsoid(5.0, np.diag([0.0, 5.0 * 25.0 / 12.0, 5.0 * 25.0 / 12.0]))
+    assert rod is not None
+    np.testing.assert_allclose(np.sort(rod[0]), [0.0, 0.0, math.sqrt(5.0 / 12.0) * 5.0], atol=1e-12)
+    # no solid has these: a moment above the sum of the others, a negative moment
+    assert report.inertia_ellipsoid(1.0, np.diag([1.0, 0.2, 0.3])) is None
+    assert report.inertia_ellipsoid(1.0, np.diag([-0.1, 0.2, 0.3])) is None
+
+
+@pytest.fixture(scope="module")
+def truss() -> dd.Result:
+    return _run("table_truss", **{"simulation.method": "rk4", "simulation.step_s": 0.05, "simulation.output_step_s": 2.0})
+
+
+def test_a_table_body_draws_its_track_and_inertia_ellipsoid(truss: dd.Result) -> None:
+    """The 5 m truss (1 kg/m, out along +x from P0 = (0.3, 0.05, 0.2) m over 0-200 s): its centre
+    of mass S/m over the run, and once out the ellipsoid of a 5 kg, 5 m thin rod."""
+    geo = report.spacecraft_geometry(truss)
+    assert not geo["notes"]
+    parts = {p["name"]: p for p in geo["parts"] if p["body"] == "truss"}
+    track = parts["truss centre-of-mass track S/m"]["pts"]
+    ell = parts["truss inertia-equivalent ellipsoid"]["pts"]
+    marker = parts["truss (table body, centre of mass S/m)"]["pts"]
+    n = len(geo["t"])
+    assert track.shape == (n, n, 3) and ell.shape[0] == n
+    np.testing.assert_allclose(track[0], marker[:, 0, :], atol=1e-12)  # the track: S/m at every frame time
+    np.testing.assert_array_equal(track[0], track[-1])  # the whole run in every frame
+    np.testing.assert_allclose(track[0][0], [0.3, 0.05, 0.2], atol=1e-9)  # in the canister at t = 0
+    k = int(np.nonzero(geo["t"] >= 200.0)[0][0])
+    np.testing.assert_allclose(track[0][k], [2.8, 0.05, 0.2], atol=1e-6)  # P0 + L/2 e once out
+    # at the end: a rod of 5 kg and 5 m along x, semi-axis sqrt(5/12) L; its width the drawing floor
+    last = ell[-1]
+    extent = last.max(axis=0) - last.min(axis=0)
+    a = math.sqrt(5.0 / 12.0) * 5.0
+    np.testing.assert_allclose(extent, [2 * a, 2 * report.ELLIPSOID_FLOOR * a, 2 * report.ELLIPSOID_FLOOR * a], rtol=1e-6)
+    np.testing.assert_allclose(last.mean(axis=0), [2.8, 0.05, 0.2], atol=1e-6)
+    np.testing.assert_allclose(ell[0], np.broadcast_to([0.3, 0.05, 0.2], ell[0].shape), atol=1e-9)  # a point at t = 0
+    fig = report._view3d(truss)
+    assert _trace_index(fig, "scene", "truss inertia-equivalent ellipsoid") >= 0
+    assert _trace_index(fig, "scene", "truss centre-of-mass track") >= 0
+    assert "inertia-equivalent ellipsoid" in report.report_html(truss)
+
+
+def test_a_table_body_without_a_solids_inertia_gets_its_track_only(tmp_path: Path) -> None:
+    """1 kg with S = (1, 0, 0) kg m but Θ^C1 = 0.01 E: about its own centre of mass (1 m out) the
+    inertia is 0.01 - 1 < 0 across x. The core accepts it (carrier + table is positive definite);
+    the report draws the track and says why there is no ellipsoid."""
+    cols = "t_s,Sx_kgm,Sy_kgm,Sz_kgm,Jxx_kgm2,Jyy_kgm2,Jzz_kgm2,Jxy_kgm2,Jxz_kgm2,Jyz_kgm2,Krx_kgm2_s,Kry_kgm2_s,Krz_kgm2_s"
+    rows = [f"{t},1.0,0,0,0.01,0.01,0.01,0,0,0,0,0,0" for t in (0.0, 5.0, 10.0)]
+    (tmp_path / "odd.csv").write_text(cols + "\n" + "\n".join(rows) + "\n")
+    (tmp_path / "s.toml").write_text(
+        '[spacecraft]\nmass_kg = 20.0\ninertia_kgm2 = [2.0, 2.0, 2.0]\n[[bodies]]\nname = "odd"\nkind = "table"\n'
+        'mass_kg = 1.0\nfile = "odd.csv"\n[simulation]\nt_end_s = 10.0\nmethod = "dop853"\noutput_step_s = 1.0\n'
+    )
+    res = dd.simulate(dd.Scenario.from_toml(tmp_path / "s.toml"))
+    assert res.status == "ok", res.message
+    geo = report.spacecraft_geometry(res)
+    names = [p["name"] for p in geo["parts"]]
+    assert "odd centre-of-mass track S/m" in names and not any("ellipsoid" in x for x in names)
+    assert len(geo["notes"]) == 1 and geo["notes"][0].startswith("odd's inertia ellipsoid: ")
+    assert geo["notes"][0].endswith("at t = 0 s; only its centre-of-mass track is drawn")
+    assert "only its centre-of-mass track is drawn" in report.report_html(res)

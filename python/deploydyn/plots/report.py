@@ -25,8 +25,9 @@ normal, z the zenith) and turning with the simulated attitude Λ (``p_O = R(Λ) 
 the whole spacecraft to scale with its origin at C (a 15 m ring dominates once deployed: that is
 the physics), and, with carried bodies, a close-up of the bus with its origin at the carrier
 centre of mass C1. The bus is drawn as the uniform box with the carrier's mass and principal
-moments of inertia. The frames spread over the
-whole run; the view opens at the first frame at/after every body's end of deployment.
+moments of inertia. The frames are output rows, dense during the deployments (every body's
+programme window from the summary) and sparse after (:func:`frame_rows`); the caption gives the
+real times, and the view opens at the first frame at/after every body's end of deployment.
 """
 
 from __future__ import annotations
@@ -52,8 +53,10 @@ __all__ = ["REPORT_NAME", "N_FRAMES", "write_report", "report_html", "spacecraft
 
 #: File name of the report in a result directory.
 REPORT_NAME = "report.html"
-#: Number of animation frames of the 3D view (spread evenly over the run).
+#: Number of animation frames of the 3D view (dense during the deployments, sparse after).
 N_FRAMES = 121
+#: Share of the frames spread over the deployments (at least; more when they take more of the run).
+DENSE_SHARE = 0.6
 #: Points per time-series trace at most (longer series are decimated).
 MAX_POINTS = 1500
 #: The element ids the browser test relies on.
@@ -174,9 +177,87 @@ def _axes_lines(length: float) -> list[np.ndarray]:
 
 
 def _frame_rows(n: int, n_frames: int = N_FRAMES) -> np.ndarray:
+    """``n_frames`` rows spread evenly over ``n`` rows (the first and the last included)."""
     if n == 0:
         return np.zeros(0, dtype=int)
     return np.unique(np.round(np.linspace(0, n - 1, min(n, n_frames))).astype(int))
+
+
+def deployment_windows(result: Result) -> list[tuple[str, float, float]]:
+    """Every carried body's programme window ``(name, start_s, end_s)`` from the summary's
+    ``bodies`` (the core's schedule), in time order; a window of zero length is left out."""
+    out = []
+    for name, b in (result.summary.get("bodies") or {}).items():
+        if not isinstance(b, Mapping):
+            continue
+        a, e = b.get("start_s"), b.get("end_s")
+        if isinstance(a, (int, float)) and isinstance(e, (int, float)) and math.isfinite(a) and math.isfinite(e) and e > a:
+            out.append((str(name), float(a), float(e)))
+    return sorted(out, key=lambda w: (w[1], w[2], w[0]))
+
+
+def _union(windows: Sequence[tuple[str, float, float]], t0: float, t1: float) -> list[tuple[float, float]]:
+    """The union of the windows within [t0, t1], as disjoint sorted intervals."""
+    out: list[list[float]] = []
+    for _, a, e in sorted(windows, key=lambda w: w[1]):
+        a, e = max(a, t0), min(e, t1)
+        if e <= a:
+            continue
+        if out and a <= out[-1][1]:
+            out[-1][1] = max(out[-1][1], e)
+        else:
+            out.append([a, e])
+    return [(a, e) for a, e in out]
+
+
+def frame_rows(result: Result, n_frames: int = N_FRAMES) -> np.ndarray:
+    """The result rows shown as animation frames: dense during the deployments, sparse after.
+
+    At least :data:`DENSE_SHARE` of the frames (or the share of the run the deployments take,
+    when larger) go to the union of every body's programme window (:func:`deployment_windows`),
+    each of its disjoint spans from the row at/before its start to the first row at/after its
+    end; a span gets half of them in equal parts and half in proportion to its length (a 20 s
+    panel deployment before a 300 s ring is not left with a handful), spread evenly over its
+    rows. The rest spread evenly over the other rows, the first and the last row included. A
+    span with fewer output rows than its share gets every row it has (frames are output rows,
+    never interpolated) and the frames it cannot use go to the other spans, then to the rest of
+    the run. A run without a window gets evenly spread frames."""
+    t = np.asarray(result.t, dtype=float)
+    n = len(t)
+    if n <= n_frames:
+        return np.arange(n)
+    spans = _union(deployment_windows(result), float(t[0]), float(t[-1]))
+    if not spans:
+        return _frame_rows(n, n_frames)
+    inside = np.zeros(n, dtype=bool)
+    span_rows = []
+    for a, e in spans:
+        lo = max(int(np.searchsorted(t, a, side="right")) - 1, 0)  # the row at/just before the start
+        hi = min(int(np.searchsorted(t, e - 1e-9 * max(1.0, abs(e)), side="left")), n - 1)  # first at/after the end
+        inside[lo : hi + 1] = True
+        span_rows.append(np.arange(lo, hi + 1))
+    lengths = np.array([e - a for a, e in spans])
+    total = float(t[-1] - t[0])
+    n_dense = min(max(math.ceil(DENSE_SHARE * n_frames), round(float(lengths.sum()) / total * n_frames)), n_frames)
+    want = n_dense * (0.5 / len(spans) + 0.5 * lengths / lengths.sum())
+    cap = np.array([len(r) for r in span_rows], dtype=float)
+    alloc = np.minimum(want, cap)
+    for _ in range(len(spans)):  # what a full span cannot use goes to the others, by their share
+        spare = n_dense - alloc.sum()
+        room = alloc < cap
+        if spare < 0.5 or not room.any():
+            break
+        alloc = np.minimum(cap, alloc + spare * np.where(room, want, 0.0) / want[room].sum())
+    picks = [r[_frame_rows(len(r), max(int(round(k)), 2))] for r, k in zip(span_rows, alloc, strict=True)]
+    dense = np.unique(np.concatenate(picks))
+    rest_rows = np.nonzero(~inside)[0]
+    n_rest = n_frames - len(dense)
+    rest = rest_rows[_frame_rows(len(rest_rows), n_rest)] if len(rest_rows) and n_rest > 0 else rest_rows[:0]
+    rows = np.unique(np.concatenate([dense, rest, [0, n - 1]])).astype(int)
+    if len(rows) < n_frames:  # spans that met or overlapped: top up with evenly spread rows
+        unused = np.setdiff1d(np.arange(n), rows)
+        rows = np.union1d(rows, unused[_frame_rows(len(unused), n_frames - len(rows))])
+    return rows
 
 
 # --------------------------------------------------------------------------------------------
@@ -199,7 +280,95 @@ _ROLE_STYLE: dict[str, tuple[str, dict[str, Any]]] = {
     "outline": ("lines", {"color": "#333333", "width": "size", "same_legend": True}),
     "point": ("markers", {"color": "body", "size": "size"}),
     "diamond": ("markers", {"color": "body", "size": "size", "symbol": "diamond"}),
+    # drawn here from the core's mass properties (see mass_drawing), not by a kind's sketch
+    "track": ("lines", {"color": "body", "width": "size", "dash": "dot"}),
+    "ellipsoid": ("mesh3d", {"color": "body", "opacity": 0.35, "flatshading": False}),
 }
+#: Roles of a sketch that shows a body as markers only: it gets its centre-of-mass track and
+#: its inertia-equivalent ellipsoid as well (:func:`mass_drawing`).
+_MARKER_ROLES = frozenset({"point", "diamond"})
+#: Semi-axes of a drawn ellipsoid are at least this share of its largest (a thin rod or a flat
+#: plate would otherwise be invisible).
+ELLIPSOID_FLOOR = 0.02
+
+
+def inertia_ellipsoid(mass_kg: float, inertia_cm: Any, scale: float = 0.0) -> tuple[np.ndarray, np.ndarray] | None:
+    """The uniform solid ellipsoid with mass ``mass_kg`` and the inertia tensor ``inertia_cm``
+    (about its own centre of mass): ``(semi_axes, axes)``, the columns of ``axes`` the principal
+    directions. With semi-axes a_i, I_1 = m (a_2² + a_3²)/5 and so on, hence
+    a_i² = 5/(2m) (I_j + I_k − I_i). None when the tensor is not positive semi-definite or
+    breaks the triangle inequality (no ellipsoid has it) by more than 1e-9 of the tensor or of
+    ``scale`` (the size of what it was computed from: round-off); a zero moment (a thin rod) gives
+    a zero semi-axis."""
+    inertia = np.asarray(inertia_cm, dtype=float)
+    if mass_kg <= 0 or inertia.shape != (3, 3) or not np.all(np.isfinite(inertia)):
+        return None
+    w, v = np.linalg.eigh(0.5 * (inertia + inertia.T))
+    tol = 1e-9 * max(float(np.abs(w).max()), float(scale), 1e-300)
+    a2 = 2.5 / mass_kg * (w.sum() - 2.0 * w)
+    if w.min() < -tol or a2.min() < -2.5 / mass_kg * tol:
+        return None
+    return np.sqrt(np.clip(a2, 0.0, None)), v
+
+
+def _unit_sphere(n_lat: int = 9, n_lon: int = 16) -> tuple[np.ndarray, list[list[int]]]:
+    """Vertices (the two poles last) and triangles of a UV sphere of radius 1."""
+    th = np.linspace(0.0, math.pi, n_lat + 2)[1:-1]
+    ph = np.linspace(0.0, 2 * math.pi, n_lon, endpoint=False)
+    ring = np.stack([np.outer(np.sin(th), np.cos(ph)), np.outer(np.sin(th), np.sin(ph)),
+                     np.outer(np.cos(th), np.ones_like(ph))], axis=2).reshape(-1, 3)  # fmt: skip
+    v = np.vstack([ring, [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]])
+    top, bottom = len(ring), len(ring) + 1
+    faces: list[list[int]] = []
+    for i in range(n_lat):
+        for j in range(n_lon):
+            a, b = i * n_lon + j, i * n_lon + (j + 1) % n_lon
+            if i + 1 < n_lat:
+                c, d = a + n_lon, b + n_lon
+                faces += [[a, b, d], [a, d, c]]
+            if i == 0:
+                faces.append([top, b, a])
+            if i == n_lat - 1:
+                faces.append([bottom, a, b])
+    return v, faces
+
+
+def mass_drawing(spec_json: str, drawing: Mapping[str, Any], t: np.ndarray) -> tuple[list[dict[str, Any]], str | None]:
+    """For a body its sketch shows as markers only (a table body): the track of its centre of mass
+    S/m over the run and its inertia-equivalent ellipsoid (:func:`inertia_ellipsoid` of its
+    inertia about its own centre of mass) at each frame time, from the core's mass properties
+    (``_core.mass_props``), as parts in the sketch's format; and a note when the ellipsoid cannot
+    be drawn (then only the track is)."""
+    from .. import _core
+
+    name = str(drawing["name"])
+    centres, ellipsoids = [], []
+    for tk in t:
+        b = _core.mass_props(spec_json, float(tk))["bodies"][name]
+        m = float(b["mass_kg"])
+        c = np.asarray(b["first_moment_kgm"], dtype=float) / m
+        theta = np.asarray(b["inertia_kgm2"], dtype=float)  # about C1
+        centres.append(c)
+        shift = m * (float(c @ c) * np.eye(3) - np.outer(c, c))  # parallel axes: C1 to the body's own CM
+        ellipsoids.append(inertia_ellipsoid(m, theta - shift, scale=float(np.abs(theta).max())))
+    track = np.asarray(centres)
+    parts = [{"label": "centre-of-mass track S/m", "role": "track", "size": 3.0, "near": False, "faces": [],
+              "points": np.broadcast_to(track, (len(t), *track.shape))}]  # fmt: skip
+    bad = [float(tk) for tk, e in zip(t, ellipsoids, strict=True) if e is None]
+    if bad:
+        return parts, (
+            f"{html.escape(name)}'s inertia ellipsoid: its inertia about its own centre of mass is not that of a "
+            f"solid (not positive semi-definite, or a moment above the sum of the other two) at t = {_num(bad[0], 'g')} s; "
+            "only its centre-of-mass track is drawn"
+        )
+    unit, faces = _unit_sphere()
+    pts = np.empty((len(t), len(unit), 3))
+    for k, (semi, axes) in enumerate(e for e in ellipsoids if e is not None):
+        semi = np.maximum(semi, ELLIPSOID_FLOOR * float(semi.max()))
+        pts[k] = track[k] + (unit * semi) @ axes.T
+    parts.append({"label": "inertia-equivalent ellipsoid", "role": "ellipsoid", "size": 1.0, "near": False,
+                  "faces": faces, "points": pts})  # fmt: skip
+    return parts, None
 
 
 def body_drawings(result: Result, t: np.ndarray) -> tuple[list[dict[str, Any]], str | None]:
@@ -211,13 +380,22 @@ def body_drawings(result: Result, t: np.ndarray) -> tuple[list[dict[str, Any]], 
     sc = _scenario_dict(result)
     if not sc:
         return [], None
+    spec = json.dumps(sc, allow_nan=False)
     try:
-        return list(_core.body_sketch(json.dumps(sc, allow_nan=False), [float(x) for x in t])), None
+        drawings = [dict(d) for d in _core.body_sketch(spec, [float(x) for x in t])]
     except ConfigError as e:
         key = str(getattr(e, "key", ""))
         parts = key.split(".")
         who = parts[1] if len(parts) > 2 and parts[0] == "bodies" else "the carried bodies"
         return [], f"{html.escape(who)}: {html.escape(str(e))}"
+    notes = []
+    for d in drawings:
+        if d["parts"] and all(str(p["role"]) in _MARKER_ROLES for p in d["parts"]):
+            extra, note = mass_drawing(spec, d, t)
+            d["parts"] = [*extra, *d["parts"]]
+            if note:
+                notes.append(note)
+    return drawings, "; ".join(notes) or None
 
 
 def _parts_of(drawing: Mapping[str, Any], color: str) -> list[dict[str, Any]]:
@@ -262,7 +440,7 @@ def spacecraft_geometry(result: Result, n_frames: int = N_FRAMES) -> dict[str, A
     from ..results import dcm_from_quat
 
     sc = _scenario_dict(result)
-    rows = _frame_rows(len(result), n_frames)
+    rows = frame_rows(result, n_frames)
     t = np.asarray(result.t, dtype=float)[rows]
     lam = np.stack([np.asarray(result[c])[rows] for c in ("q0", "q1", "q2", "q3")], axis=1)
     lam = lam / np.linalg.norm(lam, axis=1, keepdims=True)
@@ -360,7 +538,8 @@ def _view3d(result: Result, geo: dict[str, Any] | None = None) -> dict[str, Any]
                 fi, fj, fk = p["faces"]
                 style = {"i": fi, "j": fj, "k": fk, "flatshading": True, **st, **group}
             elif p["kind"] == "lines":
-                style = {"mode": "lines", "line": {"color": st["color"], "width": st["width"]}, **group}
+                line = {"color": st["color"], "width": st["width"], **({"dash": st["dash"]} if "dash" in st else {})}
+                style = {"mode": "lines", "line": line, **group}
             else:
                 style = {"mode": "markers", "marker": {"color": st["color"], "size": st["size"],
                                                        "symbol": st.get("symbol", "circle")}, **group}
@@ -803,6 +982,51 @@ code { font-size: 13px; }
 """
 
 
+def _seconds(x: float) -> str:
+    return f"{_num(x, 'g')} s"
+
+
+def _frames_caption(result: Result, geo: Mapping[str, Any]) -> str:
+    """What the animation's frames show, with the real times: how many fall in the deployments
+    (each body's programme window from the summary), how many after, and where the view opens."""
+    t = np.asarray(geo["t"], dtype=float)
+    n = len(t)
+    windows = deployment_windows(result)
+    t_all = np.asarray(result.t, dtype=float)
+    t_end = float(t_all[-1]) if len(t_all) else 0.0
+    if not windows:
+        return f"{n} frames spread evenly over the run."
+    spans = _union(windows, float(t_all[0]), t_end)
+    k_in = int(sum(np.count_nonzero((t >= a - 1e-9) & (t <= e + 1e-9)) for a, e in spans))
+    if len(windows) <= 6:
+        text = ", ".join(f"{html.escape(w)} {_num(a, 'g')}–{_seconds(e)}" for w, a, e in windows)
+    else:
+        text = ", ".join(f"{_num(a, 'g')}–{_seconds(e)}" for a, e in spans)
+    out = f"{n} frames: {k_in} during the deployment ({text}), {n - k_in} over the rest of the run."
+    rows_in = int(sum(np.count_nonzero((t_all >= a - 1e-9) & (t_all <= e + 1e-9)) for a, e in spans))
+    if rows_in < math.ceil(DENSE_SHARE * min(N_FRAMES, len(t_all))) and rows_in < len(t_all):
+        step = ((result.scenario.to_dict() if result.scenario is not None else {}).get("simulation") or {}).get(
+            "output_step_s"
+        )
+        every = f" (output_step_s = {_seconds(step)})" if isinstance(step, (int, float)) else ""
+        out += (
+            f" The deployment spans only {rows_in} output rows{every}, all of them frames: a smaller "
+            "<code>simulation.output_step_s</code> animates it more finely."
+        )
+    end = max(e for _, _, e in windows)
+    t_open = float(t[int(geo["open"])]) if n else 0.0
+    if end > t_end + 1e-9:
+        out += f" The deployment would end at t = {_seconds(end)}, after the run (t_end = {_seconds(t_end)}): the view opens at its last frame."
+    elif abs(t_open - end) <= 1e-9 * max(1.0, end):
+        out += f" The view opens at t = {_seconds(t_open)}, the end of the deployment."
+    else:
+        out += (
+            f" The view opens at t = {_seconds(t_open)}, the first frame after the end of the deployment "
+            f"(t = {_seconds(end)})."
+        )
+    return out
+
+
 def report_html(result: Result, *, wall_s: float | None = None) -> str:
     """The report as one HTML string (see :func:`write_report`)."""
     import plotly.io as pio
@@ -852,20 +1076,17 @@ def report_html(result: Result, *, wall_s: float | None = None) -> str:
         geo = spacecraft_geometry(result)
         view = div(_view3d(result, geo), VIEW3D_ID)
         n_plots += 1
-        n_frames = len(geo["rows"])
         notes = geo["notes"]
-        t_open = float(geo["t"][geo["open"]])
     else:
         view = "<p>No rows: nothing to draw.</p>"
-        n_frames = 0
-        t_open = 0.0
+        geo = {}
     numbers = "".join(
         f'<div class="card"><div class="label">{label}</div><div class="value">{value}</div></div>'
         for label, value in headline_numbers(result, wall_s)
     )
     parts.append(f'<section><h2>Headline numbers</h2><div class="cards">{numbers}</div></section>')
     not_drawn = (" Not drawn: " + "; ".join(notes) + ".") if notes else ""
-    opens = f" The view opens at t = {_num(t_open, 'g')} s, the end of the deployment." if bodies and n_frames else ""
+    frames_text = _frames_caption(result, geo) if len(result) else ""
     parts.append(
         f"<section><h2>{'Attitude' if rigid else 'Deployment'} in the orbital frame"
         f"{' — ' + html.escape(craft) if craft else ''}</h2>"
@@ -879,8 +1100,12 @@ def report_html(result: Result, *, wall_s: float | None = None) -> str:
         "a hinged panel is its <code>size_m</code> rectangle (a marker at its centre of mass without "
         "<code>size_m</code>) turned about its hinge line by the current angle; a slide is its "
         "<code>size_m</code> box (length along the slide direction) or a marker; a table body is a marker at "
-        f"its tabulated centre of mass S/m.{not_drawn} {n_frames} frames spread over the run: ▶ Play animates, "
-        f"the slider picks a time, drag a scene to rotate it.{opens}</p></section>"
+        "its tabulated centre of mass S/m. A body drawn as a marker only (a table body, a panel without "
+        "<code>size_m</code>) also shows the dotted track of its centre of mass over the run and its "
+        "inertia-equivalent ellipsoid: the uniform solid ellipsoid with its mass and its current inertia about "
+        "its own centre of mass (semi-axes a<sub>i</sub>² = 5/(2m) (I<sub>j</sub> + I<sub>k</sub> − "
+        f"I<sub>i</sub>), at least {ELLIPSOID_FLOOR:.0%} of the largest).{not_drawn} {frames_text} ▶ Play animates, "
+        "the slider picks a time, drag a scene to rotate it.</p></section>"
     )
     if len(result):
         for div_id, heading, fig in _figures(result):
@@ -918,8 +1143,8 @@ def report_html(result: Result, *, wall_s: float | None = None) -> str:
 
 
 def spacecraft_geometry_rows(result: Result) -> np.ndarray:
-    """Result rows shown as animation frames."""
-    return _frame_rows(len(result))
+    """Result rows shown as animation frames (:func:`frame_rows`)."""
+    return frame_rows(result)
 
 
 def write_report(result: Result, path: str | os.PathLike[str], *, wall_s: float | None = None) -> None:
