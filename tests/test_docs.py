@@ -5,8 +5,14 @@ resolves against the repository root or one of the source roots a document write
 from __future__ import annotations
 
 import itertools
+import os
 import re
+import shutil
+import subprocess
+import sys
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
@@ -74,3 +80,142 @@ def test_the_files_an_example_in_a_document_reads_are_shipped() -> None:
             if not any((base / name).exists() for base in BASES):
                 missing.append(f"{doc.relative_to(ROOT)}: {name}")
     assert not missing, "\n".join(missing)
+
+
+# ---------------------------------------------------------------------------------------------
+# Every command block of the README and the tutorial runs (issue 20, section 5)
+# ---------------------------------------------------------------------------------------------
+#: The documents whose ```sh / ```bash / ```console blocks are run.
+COMMAND_DOCS = ("README.md", "docs/tutorial.md")
+FENCE = re.compile(r"^```(sh|bash|console)[ \t]*\n(.*?)^```", re.M | re.S)
+
+
+class Skip:
+    """A block not run, and why."""
+
+    def __init__(self, reason: str) -> None:
+        self.reason = reason
+
+
+class Run:
+    """A block run command by command in a fresh directory holding a copy of examples/.
+    ``edits`` (file -> [(old, new)]) shorten the copied files of a command that has no
+    ``--set`` and would take minutes (sweeps, designs: fewer runs, same keys); every documented
+    ``deploydyn run`` takes less than ~30 s, so none is shortened with ``--set``. ``exit`` is the
+    exit code the document gives."""
+
+    def __init__(self, *, edits: dict[str, list[tuple[str, str]]] | None = None, exit: int = 0) -> None:
+        self.edits = edits or {}
+        self.exit = exit
+
+
+#: Every command block, by document and its first line (a block missing here fails the test; an
+#: entry without a block too). Measured on 2 shared cores: each `deploydyn run` 3-7 s of CPU (figures
+#: and report included), the shortened design 12 s, the shortened sweep block 6 s.
+BLOCKS: dict[tuple[str, str], Skip | Run] = {
+    ("README.md", "make demo   # creates .venv, builds the package (release), runs the paper scenario into out/paper/"):
+        Skip("builds .venv and the release package with cargo, and `make test` runs the whole suite"),
+    ("README.md", "pip install .                     # from a clone (needs Rust >= 1.87 and a C compiler): engine, API, CLI"):
+        Skip("installs the package and builds a wheel with cargo"),
+    ("README.md", "deploydyn design examples/design_sequence.toml --out out/design_sequence   # [--dask-local N | --scheduler ADDR]"):
+        Run(edits={"examples/design_sequence.toml": [("budget = 1200", "budget = 20")]}),  # 1200 runs of 900 s
+    ("README.md", "deploydyn sweep examples/sweep.toml --out out/sweep                  # all cores (1000 paper runs, RK4 h = 1 ms: about a minute)"):
+        Run(edits={"examples/sweep.toml": [("n = 1000 ", "n = 12 ")]}),  # 1000 paper runs
+    ("docs/tutorial.md", "deploydyn config paper > my.toml      # a file to edit"): Run(),
+    ("docs/tutorial.md", "deploydyn run --out out/ring10 --set antenna.ring_radius_m=10.0"): Run(),
+    ("docs/tutorial.md", "deploydyn run --out out/dur120 --set deployment.duration_s=120.0 --set deployment.ramp_s=20.0"): Run(),
+    ("docs/tutorial.md", "deploydyn run --out out/tumble --set 'initial.rate_rel_orbital_rad_s=[0.01, 0.0, 0.005]'"): Run(),
+    ("docs/tutorial.md", "deploydyn run --out out/orbit --set orbit.raan_deg=120.0 --set orbit.inclination_deg=97.8 \\"): Run(),
+    ("docs/tutorial.md", "$ deploydyn run --out out/steps --set simulation.t_end_s=1.0 --set simulation.output_step_s=0.3"): Run(exit=2),
+}  # fmt: skip
+
+
+def command_blocks(text: str) -> list[tuple[str, str]]:
+    """(language, body) of every ```sh, ```bash and ```console block of a Markdown text."""
+    return [(m.group(1), m.group(2)) for m in FENCE.finditer(text)]
+
+
+def commands_of(lang: str, body: str) -> list[tuple[str, list[str]]]:
+    """The commands of a block (continuation lines joined) and, in a console block, the output
+    lines the document shows after each ``$`` command."""
+    out: list[tuple[str, list[str]]] = []
+    lines = body.splitlines()
+    i = 0
+    while i < len(lines):
+        line = lines[i]
+        i += 1
+        if lang == "console":
+            if not line.startswith("$ "):
+                if out and line.strip():
+                    out[-1][1].append(line)
+                continue
+            line = line[2:]
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        while line.rstrip().endswith("\\") and i < len(lines):
+            line = line.rstrip()[:-1] + " " + lines[i].strip()
+            i += 1
+        out.append((line, []))
+    return out
+
+
+def _all_blocks() -> list[tuple[str, str, str]]:
+    found = []
+    for doc in COMMAND_DOCS:
+        for lang, body in command_blocks((ROOT / doc).read_text(encoding="utf-8")):
+            found.append((doc, lang, body))
+    return found
+
+
+def _key(doc: str, body: str) -> tuple[str, str]:
+    return doc, body.splitlines()[0].rstrip()
+
+
+def test_every_command_block_is_run_or_skipped_with_a_reason() -> None:
+    blocks = {_key(doc, body) for doc, _, body in _all_blocks()}
+    assert len(blocks) >= 10
+    assert not blocks - set(BLOCKS), f"blocks neither run nor skipped: {sorted(blocks - set(BLOCKS))}"
+    assert not set(BLOCKS) - blocks, f"entries without a block (a document changed): {sorted(set(BLOCKS) - blocks)}"
+
+
+def test_the_block_parser_joins_continuations_and_reads_console_output() -> None:
+    body = "deploydyn run --out a \\\n    --set x=1   # note\n# a comment\n\nmake demo\n"
+    assert commands_of("sh", body) == [("deploydyn run --out a  --set x=1   # note", []), ("make demo", [])]
+    assert commands_of("console", "$ deploydyn run\nerror: x\n\n$ ls\n") == [("deploydyn run", ["error: x"]), ("ls", [])]
+    text = "a\n```sh\nls\n```\n```toml\nx = 1\n```\n```console\n$ pwd\n```\n"
+    assert command_blocks(text) == [("sh", "ls\n"), ("console", "$ pwd\n")]
+
+
+def _shell(command: str, cwd: Path) -> subprocess.CompletedProcess:
+    """Run one documented command with bash, ``deploydyn`` being this Python's ``-m deploydyn``."""
+    script = f'deploydyn() {{ "{sys.executable}" -m deploydyn "$@"; }}\n{command}\n'
+    env = dict(os.environ, MPLBACKEND="Agg")
+    return subprocess.run(["bash", "-c", script], cwd=cwd, env=env, capture_output=True, text=True, timeout=900,
+                          stdin=subprocess.DEVNULL)  # fmt: skip
+
+
+@pytest.mark.parametrize("block", [_key(d, b) for d, _, b in _all_blocks()], ids=lambda k: f"{k[0]}:{k[1][:40]}")
+def test_a_documented_command_block_runs(block: tuple[str, str], tmp_path: Path) -> None:
+    how = BLOCKS.get(block)
+    if how is None:
+        pytest.fail(f"{block}: neither run nor skipped (add it to BLOCKS)")
+    if isinstance(how, Skip):
+        pytest.skip(how.reason)
+    doc, lang, body = next((d, lg, b) for d, lg, b in _all_blocks() if _key(d, b) == block)
+    shutil.copytree(ROOT / "examples", tmp_path / "examples")
+    for name, edits in how.edits.items():
+        p = tmp_path / name
+        text = p.read_text(encoding="utf-8")
+        for old, new in edits:
+            assert text.count(old) == 1, f"{name}: {old!r} (the shortening no longer applies)"
+            text = text.replace(old, new)
+        p.write_text(text, encoding="utf-8")
+    commands = commands_of(lang, body)
+    assert commands
+    for command, shown in commands:
+        proc = _shell(command, tmp_path)
+        assert proc.returncode == how.exit, f"{doc}: {command}\nexit {proc.returncode}\n{proc.stderr[-2000:]}"
+        for line in shown:  # what the document says the command prints
+            assert line in proc.stdout + proc.stderr, f"{doc}: {command}: does not print {line!r}:\n{proc.stderr}"
+    if how.exit != 0:  # a refused command writes nothing
+        assert not (tmp_path / "out").exists(), sorted(p.name for p in (tmp_path / "out").iterdir())
