@@ -1,6 +1,6 @@
 """Plain NumPy/SciPy baseline of the deploydyn ring-antenna model (what a user would write alone).
 
-Written from /work/shared/MODEL-NOTES.md, independently of the Rust core (nothing here calls
+Written from docs/model.md (the ring deployer, the deployment law, the equations of motion), independently of the Rust core (nothing here calls
 deploydyn): closed-form tape mass properties with hand-derived time derivatives, the corrected
 Euler equations about the system centre of mass, quaternion kinematics relative to the orbital
 frame with the norm correction, integrated with ``scipy.integrate.solve_ivp(method="DOP853")``.
@@ -9,7 +9,7 @@ Modelling choices, the same as the core's (so the two can be compared to the int
 tolerance): the velocity of the centre of mass is d/dt of the closed-form first moment
 ``m_dl D + m_kl O'``, and, consistently, K_r about C1 includes the moment of the wound spiral's
 steady momentum ``-mu*sdot*r_L x`` (it turns with its outer end held at A):
-``D x (-mu sdot r_L x) = mu sdot r_L (0, -a_z, a_y)`` (docs/model.md, difference 13; MODEL-NOTES'
+``D x (-mu sdot r_L x) = mu sdot r_L (0, -a_z, a_y)`` (docs/model.md, difference 13; the paper's
 eq. 23 omits it, ``spiral_momentum=False`` gives that variant); the integration is split at the deployment law's breakpoints (t0 + tau,
 t0 + T - tau, t0 + T), where the core's DOP853 also stops; the maximum step is
 ``simulation.max_step_s`` and the first step ``simulation.step_s``; the solution is sampled on
@@ -35,7 +35,7 @@ MU_EARTH = 3.986004418e14
 R_EARTH = 6378137.0
 TAU = 2.0 * math.pi
 
-#: The paper's numerical example (MODEL-NOTES, "The paper's numerical example").
+#: The paper's numerical example (docs/model.md, "The paper's numerical example").
 PAPER: dict[str, Any] = {
     "spacecraft": {"mass_kg": 55.0, "inertia_kgm2": [4.0, 4.0, 6.0]},
     "antenna": {
@@ -89,7 +89,7 @@ def quat_mul(p: np.ndarray, q: np.ndarray) -> np.ndarray:
 
 
 def dcm(q: np.ndarray) -> np.ndarray:
-    """R(Lambda): v_O = R v_B (MODEL-NOTES)."""
+    """R(Lambda): v_O = R v_B (docs/model.md, "Attitude in closed form")."""
     l0, l1, l2, l3 = q
     return np.array(
         [
@@ -360,7 +360,7 @@ def main() -> None:
     ap.add_argument("--atol", type=float, default=1e-14)
     ap.add_argument("--scenario-json", help="a resolved deploydyn scenario as JSON (default: the paper's)")
     ap.add_argument("--check", action="store_true", help="finite-difference check of the rates")
-    ap.add_argument("--no-spiral-momentum", action="store_true", help="K_r exactly as MODEL-NOTES eq. 23")
+    ap.add_argument("--no-spiral-momentum", action="store_true", help="K_r exactly as the paper's eq. 23 (docs/model.md, difference 13)")
     args = ap.parse_args()
     sc = json.loads(open(args.scenario_json).read()) if args.scenario_json else PAPER
     if args.check:

@@ -418,7 +418,7 @@ def bench_baseline(sz: Sizes, dop_ref: dict[str, Any]) -> dict[str, Any]:
         "final_q": last["final_q"],
         "deriv_check": baseline_scipy.check_derivatives(d),
     }
-    # the MODEL-NOTES eq. 23 variant (no moment of the wound spiral's momentum), once: its effect
+    # the paper's eq. 23 variant (docs/model.md, difference 13) (no moment of the wound spiral's momentum), once: its effect
     no_sp = baseline_scipy.simulate(d, rtol=1e-12, atol=1e-14, spiral_momentum=False)
     out["angle_without_spiral_term_rad"] = quat_angle(no_sp["final_q"], dop_ref["final_q"])
     out["ratio"] = out["wall_s"] / dop_ref["engine_s"]
@@ -1026,7 +1026,7 @@ def write_results(res: dict[str, Any], out_dir: Path, intro: str) -> str:
     bl = res["baseline"]
     L.append("## Baseline — plain NumPy/SciPy implementation")
     L.append("")
-    L.append("`benchmarks/baseline_scipy.py`: the closed-form ring model written from MODEL-NOTES without calling "
+    L.append("`benchmarks/baseline_scipy.py`: the closed-form ring model written from docs/model.md without calling "
              "deploydyn (mass properties with hand-derived rates, K_r including the moment of the wound spiral's "
              "momentum as in docs/model.md (difference 13), corrected Euler equations, quaternion kinematics "
              "with norm correction), `solve_ivp(method=\"DOP853\", rtol=1e-12, atol=1e-14)`, split at the deployment "
@@ -1041,7 +1041,7 @@ def write_results(res: dict[str, Any], out_dir: Path, intro: str) -> str:
     L.append(f"deploydyn is **{bl['ratio']:.0f}×** faster. Independent check: final attitudes differ by "
              f"{bl['angle_vs_deploydyn_rad']:.1e} rad, final rates by {bl['omega_diff_rad_s']:.1e} rad/s; the "
              f"baseline's own rates agree with central differences of its mass properties to "
-             f"{bl['deriv_check']:.1e} (relative). Without the spiral-momentum term (K_r exactly as MODEL-NOTES "
+             f"{bl['deriv_check']:.1e} (relative). Without the spiral-momentum term (K_r exactly as the paper's "
              f"eq. 23) the baseline's final attitude differs from deploydyn's by {bl['angle_without_spiral_term_rad']:.1e} rad "
              f"({math.degrees(bl['angle_without_spiral_term_rad']):.2f}°): the size of that term's effect on this scenario.")
     L.append("")

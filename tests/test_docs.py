@@ -219,3 +219,60 @@ def test_a_documented_command_block_runs(block: tuple[str, str], tmp_path: Path)
             assert line in proc.stdout + proc.stderr, f"{doc}: {command}: does not print {line!r}:\n{proc.stderr}"
     if how.exit != 0:  # a refused command writes nothing
         assert not (tmp_path / "out").exists(), sorted(p.name for p in (tmp_path / "out").iterdir())
+
+
+# ---------------------------------------------------------------------------------------------
+# No file cites the audit-time notes that are not in the repository (issue 20, section 5)
+# ---------------------------------------------------------------------------------------------
+#: The name of the notes (spelled in two parts so that this file does not cite them itself).
+NOTES = "MODEL" + "-NOTES"
+#: Directories not searched: version control, build and tool caches, environments, run outputs.
+NOT_SEARCHED = {".git", "target", ".venv", "__pycache__", ".mypy_cache", ".pytest_cache", ".hypothesis",
+                "node_modules", "out", ".peers-venv"}  # fmt: skip
+#: TODO(lead): the Rust files that still cite the notes (Python helpers do not edit crates/); each
+#: should cite its docs/model.md section instead. They may stop citing them at any time; every
+#: other file must not. Empty this list once crates/ is done.
+CRATES_TODO = {
+    "crates/deploydyn-core/src/mass/kinds/ring.rs",
+    "crates/deploydyn-core/src/mass/tape.rs",
+    "crates/deploydyn-core/src/mass/law.rs",
+    "crates/deploydyn-core/src/torque.rs",
+    "crates/deploydyn-core/src/scenario.rs",
+    "crates/deploydyn-core/examples/errata.rs",
+    "crates/deploydyn-core/tests/gravity_gradient.rs",
+}
+
+
+def files_citing(root: Path, needle: str) -> list[str]:
+    """Repository-relative paths of the text files under ``root`` that contain ``needle``."""
+    out = []
+    for dirpath, dirnames, filenames in os.walk(root):
+        dirnames[:] = [d for d in dirnames if d not in NOT_SEARCHED]
+        for name in filenames:
+            p = Path(dirpath) / name
+            try:
+                if p.stat().st_size > 20_000_000 or not p.is_file():
+                    continue
+                data = p.read_bytes()
+            except OSError:
+                continue
+            if b"\0" in data[:4096]:  # binary (the compiled extension, images)
+                continue
+            if needle.encode() in data:
+                out.append(p.relative_to(root).as_posix())
+    return sorted(out)
+
+
+def test_no_file_cites_notes_that_are_not_in_the_repository() -> None:
+    """The model notes of the audit are not shipped: code and documents cite docs/model.md."""
+    citing = set(files_citing(ROOT, NOTES))
+    assert not citing - CRATES_TODO, f"cite docs/model.md instead of {NOTES}: {sorted(citing - CRATES_TODO)}"
+    assert all(p.startswith("crates/") for p in CRATES_TODO)
+
+
+def test_the_citation_search_finds_a_citation(tmp_path: Path) -> None:
+    (tmp_path / "a.py").write_text(f"# see {NOTES}, eq. 8\n")
+    (tmp_path / "b.so").write_bytes(b"\0\0" + NOTES.encode())
+    (tmp_path / "target").mkdir()
+    (tmp_path / "target" / "c.rs").write_text(NOTES)
+    assert files_citing(tmp_path, NOTES) == ["a.py"]

@@ -240,7 +240,7 @@ def write_csv_table(columns: Iterable[str], data: np.ndarray, path: str | os.Pat
 # Rotation matrices of quaternions (numpy, vectorised, scalar first; for drawing and checks)
 # --------------------------------------------------------------------------------------------
 def dcm_from_quat(q: np.ndarray) -> np.ndarray:
-    """``R(q)`` of (..., 4) unit quaternions taking A into B: ``v_A = R v_B`` (MODEL-NOTES)."""
+    """``R(q)`` of (..., 4) unit quaternions taking A into B: ``v_A = R v_B`` (docs/model.md, "Attitude in closed form")."""
     q = np.asarray(q, dtype=np.float64)
     l0, l1, l2, l3 = np.moveaxis(q, -1, 0)
     r = np.empty(q.shape[:-1] + (3, 3))

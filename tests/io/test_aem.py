@@ -16,7 +16,7 @@ from deploydyn.io import aem
 
 
 # --------------------------------------------------------------------------------------------
-# Independent numpy references (written from MODEL-NOTES; the package uses the core's versions)
+# Independent numpy references (written from docs/model.md "Conventions" and "Attitude in closed form"; the package uses the core's versions)
 # --------------------------------------------------------------------------------------------
 def quat_mul(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Hamilton product ``p ∘ q`` of (..., 4) arrays, scalar first."""
@@ -87,7 +87,7 @@ def orbital_rate(altitude_m: float) -> float:
 def dcm_no(t_s: np.ndarray, orbit: dict) -> np.ndarray:
     """O→N matrices (n, 3, 3) at times ``t_s`` for a scenario ``orbit`` table
     (``altitude_m``, ``inclination_deg``, ``raan_deg``, ``arg_latitude_deg``): columns (v̂, ĥ, r̂),
-    ``v_N = dcm_no v_O``. Written here from MODEL-NOTES, independently of the core's ``CircularOrbit::dcm_no``."""
+    ``v_N = dcm_no v_O``. Written here from docs/model.md ("Conventions", the orbit row), independently of the core's ``CircularOrbit::dcm_no``."""
     t = np.atleast_1d(np.asarray(t_s, dtype=np.float64))
     w = orbital_rate(orbit["altitude_m"])
     om = math.radians(orbit.get("raan_deg", 0.0))

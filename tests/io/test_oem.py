@@ -1,6 +1,6 @@
 """CCSDS OEM v2 export (``deploydyn export DIR --oem``): the orbit beside the AEM.
 
-Checked against an independent numpy orbit written from MODEL-NOTES, parsed by ccsds-ndm-py
+Checked against an independent numpy orbit written from docs/model.md ("Attitude in closed form": r r̂ and r ω_o v̂), parsed by ccsds-ndm-py
 (strict ODM reader from PyPI) and, with the AEM, by Orekit (``orekit-jpype``, run in a
 subprocess so that its JVM and signal handlers stay out of the test process)."""
 
@@ -49,7 +49,7 @@ def run_export(*args: str) -> subprocess.CompletedProcess:
 
 
 def analytic_orbit(t: np.ndarray, orbit: dict) -> tuple[np.ndarray, np.ndarray]:
-    """Position [m] and velocity [m/s] in N, written from MODEL-NOTES (not the package's code)."""
+    """Position [m] and velocity [m/s] in N, written from docs/model.md "Attitude in closed form" (not the package's code)."""
     a = R_E + orbit["altitude_m"]
     w = math.sqrt(MU / a**3)
     om, inc = math.radians(orbit["raan_deg"]), math.radians(orbit["inclination_deg"])

@@ -1,7 +1,7 @@
 """Independent reference models for the validation tests.
 
 Nothing here calls the core except `paper_dict`/`spec_json` (scenario plumbing). Every physical
-quantity is recomputed from the scenario numbers and the conventions of MODEL-NOTES:
+quantity is recomputed from the scenario numbers and the conventions of docs/model.md:
 
 * the drum law psi(t) (three phases, septic or cycloidal ramps) and the spiral geometry
   (phi_B, phi_A by a bracketing root finder, phi_e, s, r_k, r_L and their rates);
@@ -70,7 +70,7 @@ def orbit_rate(altitude_m: float) -> float:
 
 
 # ---------------------------------------------------------------------------------------------
-# rotations and quaternions (scalar first, Hamilton product), from MODEL-NOTES
+# rotations and quaternions (scalar first, Hamilton product), from docs/model.md "Attitude in closed form"
 # ---------------------------------------------------------------------------------------------
 def qmul(p, q) -> np.ndarray:
     p0, p1, p2, p3 = p
@@ -106,7 +106,7 @@ def rot_axis(axis, angle: float) -> np.ndarray:
 
 
 def dcm_from_quat(q) -> np.ndarray:
-    """R(Λ) of MODEL-NOTES: v_O = R v_B when Λ takes O into B."""
+    """R(Λ) of docs/model.md ("Attitude in closed form"): v_O = R v_B when Λ takes O into B."""
     l0, l1, l2, l3 = q
     return np.array(
         [
@@ -118,7 +118,7 @@ def dcm_from_quat(q) -> np.ndarray:
 
 
 def dcm_no(t: float, altitude_m: float, inc: float, raan: float, u0: float) -> np.ndarray:
-    """O→N matrix, columns (v̂, ĥ, r̂) (MODEL-NOTES "Frames and attitude")."""
+    """O→N matrix, columns (v̂, ĥ, r̂) (docs/model.md "Conventions", the orbit row)."""
     u = u0 + orbit_rate(altitude_m) * t
     co, so = math.cos(raan), math.sin(raan)
     ci, si = math.cos(inc), math.sin(inc)

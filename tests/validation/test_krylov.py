@@ -1,9 +1,10 @@
-"""Evidence: Krylov angles (roll φ, pitch ϑ, yaw ψ; MODEL-NOTES, corrected eqs. 6 and 7).
+"""Evidence: Krylov angles (roll φ, pitch ϑ, yaw ψ; docs/model.md "Attitude in closed form", the
+paper's eqs. 6 and 7 corrected).
 
 References written here in numpy: the Hamilton product Λ = M ∘ N ∘ P of the elementary
 quaternions M = cos(ϑ/2) + i2 sin(ϑ/2), N = cos(φ/2) + i1 sin(φ/2), P = cos(ψ/2) + i3 sin(ψ/2);
 the closed-form half-angle products λ(φ, ϑ, ψ); the rotation matrix Ry(ϑ) Rx(φ) Rz(ψ); and
-R(Λ) of MODEL-NOTES. The core is reached through `krylov_to_quat` and `quat_to_krylov`.
+R(Λ) of docs/model.md. The core is reached through `krylov_to_quat` and `quat_to_krylov`.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ N_RANDOM = 2000
 
 
 def closed_form_lambda(roll, pitch, yaw) -> np.ndarray:
-    """MODEL-NOTES half-angle products (the corrected eq. 6)."""
+    """The half-angle products of docs/model.md "Attitude in closed form" (the corrected eq. 6)."""
     cf, sf = math.cos(roll / 2), math.sin(roll / 2)
     ct, st = math.cos(pitch / 2), math.sin(pitch / 2)
     cp, sp = math.cos(yaw / 2), math.sin(yaw / 2)
@@ -68,7 +69,7 @@ def test_closed_form_lambda_equals_product_m_n_p_and_core():
 
 
 def test_quaternion_matrix_equals_ry_rx_rz():
-    """R(Λ(φ, ϑ, ψ)) (MODEL-NOTES matrix) = Ry(ϑ) Rx(φ) Rz(ψ) (elementary rotations) to 1e-14
+    """R(Λ(φ, ϑ, ψ)) (the matrix of docs/model.md) = Ry(ϑ) Rx(φ) Rz(ψ) (elementary rotations) to 1e-14
     (measured 1.2e-15), and Λ is a unit quaternion to 1e-15."""
     for roll, pitch, yaw in random_angles(N_RANDOM):
         q = np.array(core.krylov_to_quat(roll, pitch, yaw))

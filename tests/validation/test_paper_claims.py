@@ -1,5 +1,5 @@
 """Evidence: the paper scenario (built-in, RK4 h = 0.001 s, 300 s, output every 0.1 s) reproduces
-each claim of MODEL-NOTES "What the paper reports". One run per module (≈ 0.15 s of engine time).
+each claim of docs/model.md "What the paper reports, reproduced". One run per module (≈ 0.15 s of engine time).
 
 Measured values (docs/validation.md): max dKN 4.2e-13 kg m²/s; turns roll +24.4°, pitch −334.9°,
 yaw −29.1° (excursions roll −25.6…+38.8°, yaw −29.1…+41.8°); Θ_yy 16.5 → 5921 kg m² (x358;
@@ -107,7 +107,7 @@ def test_orbital_orientation_is_lost(run, paper_dict):
 
 def test_peak_relative_momentum_near_28(run):
     """|K_r| of the moving parts: the paper says it exceeds 35 kg m²/s; our derivation with a
-    constant drum speed gives a peak near 28 (MODEL-NOTES, an open question, not forced). Asserted:
+    constant drum speed gives a peak near 28 (docs/model.md "Differences from the paper", row 11: an open question, not forced). Asserted:
     peak |K_r^C| in [26, 30] kg m²/s (measured 27.87 at t = 256.7 s, just after the closing ramp
     starts), equal to the summary's max_Kr_kgm2_s."""
     summary, c = run

@@ -1,4 +1,4 @@
-"""Evidence: the closed-form mass properties of the tape (MODEL-NOTES eqs. 12, 23 and the first
+"""Evidence: the closed-form mass properties of the tape (docs/model.md "The ring-antenna deployer": eqs. 12, 23 and the first
 moment) against the tape discretised into material points and summed directly.
 
 Reference (refmodel.spiral_points / ring_points): the wound tape on the real Archimedean spiral
@@ -59,7 +59,7 @@ def test_drum_law_and_spiral_jets_match_independent_computation(paper_dict, pape
     mp = core.mass_props(js, 0.0)
     for key, mine in [("phi_a", tp.phi_a), ("phi_b", tp.phi_b), ("kappa", tp.kappa), ("total_turn_rad", tp.Psi)]:
         assert mp[key] == pytest.approx(mine, rel=1e-14, abs=0), key
-    # MODEL-NOTES' derived numbers
+    # the derived numbers of docs/model.md "The paper's numerical example"
     assert tp.phi_b == pytest.approx(628.3185, abs=1e-4)
     assert tp.phi_a - tp.phi_b == pytest.approx(365.14, abs=0.01)
     assert tp.Psi == pytest.approx(358.857, abs=1e-3)
@@ -153,7 +153,7 @@ def test_ring_and_drum_angular_momentum_terms_match_quadrature(paper_dict):
 
 
 def test_ring_material_momentum_differs_from_closed_form_first_moment_rate_by_mu_sdot_rl(samples, paper_tape):
-    """MODEL-NOTES: d/dt of the closed-form first moment m_dl D + m_kl O' differs from the ring's
+    """docs/model.md "The ring-antenna deployer", velocity of the centre of mass: d/dt of the closed-form first moment m_dl D + m_kl O' differs from the ring's
     material momentum m_kl (2ṙ_k − ṙ_L) x̂ by μ ṡ r_L along x. The summed ring momentum (reference)
     minus first_moment_dot_kgm_s must be μ ṡ r_L x̂, with ṡ, r_L from the reference law: relative
     1e-5 (measured 3.4e-6 at t = 3 s, falling with r_k: the sections' turning across the thickness

@@ -8,13 +8,13 @@
 Frame convention (see also ``docs/formats.md``)
 ------------------------------------------------
 * ``REF_FRAME_A = EME2000`` is the simulation's inertial frame **N** (X to the vernal equinox,
-  Z to the pole; MODEL-NOTES "Frames and attitude"). The simulation does not model precession,
+  Z to the pole; docs/model.md "Conventions"). The simulation does not model precession,
   nutation or the difference between EME2000 and the true-of-date frame: N is *taken as* EME2000.
 * ``REF_FRAME_B = SC_BODY_1`` is the carrier body frame **B**.
 * The quaternion is ``q_NB = q_NO ∘ Λ`` (Hamilton product, scalar first in code): ``q_NO`` is the
   quaternion of the O→N matrix ``dcm_no(t)`` (columns v̂, ĥ, r̂ of the circular orbit at
   ``u = u0 + ω_o t``), Λ the simulated O→B quaternion. It takes the N axes into the B axes:
-  ``v_N = R(q_NB) v_B`` with ``R`` the matrix of MODEL-NOTES, equivalently ``v_B = A v_N`` with
+  ``v_N = R(q_NB) v_B`` with ``R`` the matrix of docs/model.md ("Attitude in closed form"), equivalently ``v_B = A v_N`` with
   ``A = R(q_NB)ᵀ``, the attitude matrix of ADM v2 (Annex on quaternions:
   ``A = [[q1²−q2²−q3²+qc², 2(q1q2+q3qc), 2(q1q3−q2qc)], ...]``), i.e. "the rotation from
   REF_FRAME_A to REF_FRAME_B". In the file it is written **scalar last**: ``Q1 Q2 Q3 QC`` =

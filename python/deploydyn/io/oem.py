@@ -4,7 +4,7 @@
     oem.write_oem(result, "out/orbit.oem")             # epoch, name, id from the scenario
     r_m, v_m_s = oem.orbit_states(result)              # (n, 3) position, velocity in N
 
-The simulation flies a circular orbit (MODEL-NOTES "Frames and attitude"): radius
+The simulation flies a circular orbit (docs/model.md "Conventions", the orbit row): radius
 ``a = 6378137 m + orbit.altitude_m``, rate ``ω_o = sqrt(μ/a³)``, argument of latitude
 ``u = u0 + ω_o t``. Its directions are taken from the core, not recomputed here: with Λ = identity
 ``_core.inertial_attitude`` returns q_NO, the quaternion of the O→N matrix whose columns are
