@@ -30,7 +30,7 @@ from typing import Any
 
 from ..errors import ConfigError
 
-__all__ = ["FUNCTIONS", "Expr", "parse_expr"]
+__all__ = ["FUNCTIONS", "MAX_EXPR_CHARS", "MAX_EXPR_DEPTH", "Expr", "parse_expr"]
 
 FUNCTIONS: dict[str, tuple[Callable[..., float], int | None]] = {
     "abs": (abs, 1),
@@ -44,12 +44,20 @@ _ALLOWED = (
     "numbers, + - * / **, parentheses, abs, min, max, sqrt, log, and names of metrics or scenario keys"
 )
 
+#: Longest expression accepted (characters) and deepest nesting of its operations (parentheses,
+#: operators, signs and calls inside one another; a sum of n terms nests n - 1 deep): parsing
+#: and evaluating recurse once per level, so both are bounded well below Python's recursion limit.
+MAX_EXPR_CHARS = 10_000
+MAX_EXPR_DEPTH = 100
+
+# ASCII only (re.ASCII): digits are 0-9 (not "١"), names are A-Z, a-z, 0-9 and "_"
 _TOKEN = re.compile(
     r"\s*(?:"
     r"(?P<num>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)"
     r"|(?P<name>[A-Za-z_]\w*(?:\[\s*\d+\s*\])*(?:\.[A-Za-z_]\w*(?:\[\s*\d+\s*\])*)*)"
     r"|(?P<op>\*\*|[-+*/(),])"
-    r")"
+    r")",
+    re.ASCII,
 )
 
 
@@ -91,6 +99,12 @@ class _Parser:
         self.key = key
         self.toks = _tokens(text, key)
         self.i = 0
+        self.level = 0  # constructs open inside one another (parentheses, calls, signs, powers)
+
+    def deeper(self) -> None:
+        self.level += 1
+        if self.level > MAX_EXPR_DEPTH:
+            raise _too_deep(self.text, self.key)
 
     def fail(self, tok: _Tok, what: str) -> ConfigError:
         at = "the end" if tok.kind == "end" else f"{tok.text!r} at character {tok.pos + 1}"
@@ -134,7 +148,9 @@ class _Parser:
         t = self.peek()
         if t.kind == "op" and t.text in ("+", "-"):
             self.take()
+            self.deeper()
             inner = self.unary()
+            self.level -= 1
             return ("neg", inner) if t.text == "-" else inner
         return self.power()
 
@@ -143,7 +159,9 @@ class _Parser:
         t = self.peek()
         if t.kind == "op" and t.text == "**":
             self.take()
+            self.deeper()
             node = ("bin", "**", node, self.unary())
+            self.level -= 1
         return node
 
     def atom(self) -> _Node:
@@ -156,11 +174,13 @@ class _Parser:
                 if t.text not in FUNCTIONS:
                     raise self.fail(t, f"{t.text!r} is not a function (abs, min, max, sqrt, log)")
                 self.take()
+                self.deeper()
                 args = [self.expr()]
                 while self.peek().kind == "op" and self.peek().text == ",":
                     self.take()
                     args.append(self.expr())
                 self.expect(")")
+                self.level -= 1
                 arity = FUNCTIONS[t.text][1]
                 if arity is not None and len(args) != arity:
                     raise ConfigError(
@@ -173,10 +193,38 @@ class _Parser:
                 raise self.fail(nxt, f"{t.text} is a function: expected '('")
             return ("name", t.text)
         if t.kind == "op" and t.text == "(":
+            self.deeper()
             node = self.expr()
             self.expect(")")
+            self.level -= 1
             return node
         raise self.fail(t, "expected a number, a name, a function or '('")
+
+
+def _too_deep(text: str, key: str) -> ConfigError:
+    return ConfigError(
+        key,
+        message=f"{key}: {text[:60]!r}{'...' if len(text) > 60 else ''}: nests operations deeper than "
+        f"{MAX_EXPR_DEPTH} levels (parentheses, operators, signs or calls inside one another; a sum of n "
+        f"terms nests n - 1 deep); allowed: at most {MAX_EXPR_DEPTH} levels",
+    )
+
+
+def _depth(tree: _Node) -> int:
+    """Depth of an AST (a leaf is 1), without recursion."""
+    deepest = 0
+    stack: list[tuple[Any, int]] = [(tree, 1)]
+    while stack:
+        node, d = stack.pop()
+        deepest = max(deepest, d)
+        kind = node[0]
+        if kind == "neg":
+            stack.append((node[1], d + 1))
+        elif kind == "bin":
+            stack.extend(((node[2], d + 1), (node[3], d + 1)))
+        elif kind == "call":
+            stack.extend((a, d + 1) for a in node[2])
+    return deepest
 
 
 def _names(node: _Node, acc: list[str]) -> None:
@@ -254,4 +302,13 @@ def parse_expr(text: Any, key: str = "expr") -> Expr:
     """Parse ``text``; :class:`ConfigError` naming ``key`` when it is not an expression."""
     if not isinstance(text, str) or not text.strip():
         raise ConfigError(key, text, "is not an expression (a non-empty string)", _ALLOWED)
-    return Expr(text, _Parser(text, key).parse())
+    if len(text) > MAX_EXPR_CHARS:
+        raise ConfigError(
+            key,
+            message=f"{key}: {text[:40]!r}...: is {len(text)} characters long; allowed: an expression of at most "
+            f"{MAX_EXPR_CHARS} characters",
+        )
+    tree = _Parser(text, key).parse()
+    if _depth(tree) > MAX_EXPR_DEPTH + 1:  # a left-deep chain (a long sum) is not nested in the parser
+        raise _too_deep(text, key)
+    return Expr(text, tree)

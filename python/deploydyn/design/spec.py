@@ -48,8 +48,9 @@ from typing import Any
 import numpy as np
 
 from .. import keypath
-from .._util import short_repr, is_number, suggest, type_name
+from .._util import is_number, nesting_depth, short_repr, suggest, type_name
 from ..config import BODY_SCHEMA, SCHEMA, Scenario
+from ..sweeps.spec import MAX_DEPTH, _normal_args, _read_capped, _uniform_args
 from .expr import Expr, parse_expr
 from ..errors import ConfigError
 
@@ -72,6 +73,17 @@ SHAPE_KEYS = {
     "table": ("file",),
 }
 _LAW_OPTIONAL = ("duration_s", "ramp_s", "knots", "file")
+
+
+def _check_depth(data: Any, where: str) -> None:
+    """The nesting guard of scenario and sweep files (:func:`deploydyn._util.nesting_depth`,
+    :data:`MAX_DEPTH` levels), for a design file or dict (None: the TOML parser gave up)."""
+    if data is None or nesting_depth(data, MAX_DEPTH) > MAX_DEPTH:
+        raise ConfigError(
+            where,
+            message=f"{where}: nests tables or arrays deeper than {MAX_DEPTH} levels; "
+            f"allowed: at most {MAX_DEPTH} levels (a design file needs 4)",
+        )
 
 
 def _bad(key: str, value: Any, problem: str, allowed: str = "") -> ConfigError:
@@ -284,19 +296,13 @@ class DesignSpec:
     @classmethod
     def from_file(cls, path: str | os.PathLike[str]) -> DesignSpec:
         p = os.fspath(path)
-        try:
-            with open(p, "rb") as fh:
-                raw = fh.read(16 * 1024 * 1024 + 1)
-        except FileNotFoundError:
-            raise ConfigError(p, message=f"{p}: design file not found; allowed: a path to a TOML file") from None
-        except IsADirectoryError:
-            raise ConfigError(p, message=f"{p}: is a directory, expected a design file (TOML)") from None
-        except OSError as e:
-            raise ConfigError(p, message=f"{p}: cannot read ({e.strerror or e})") from None
+        # a regular file of at most 16 MiB, read as sweep files are (a FIFO or a device is
+        # refused at once, a larger file is refused rather than cut)
+        raw = _read_capped(p, "design file")
         try:
             text = raw.decode("utf-8")
         except UnicodeDecodeError as e:
-            raise ConfigError(p, message=f"{p}: is not UTF-8 text ({e})") from None
+            raise ConfigError(p, message=f"{p}: is not UTF-8 text ({e}); allowed: a UTF-8 TOML design file") from None
         return cls.from_toml_str(text, base_dir=os.path.dirname(os.path.abspath(p)), path=p)
 
     @classmethod
@@ -306,11 +312,16 @@ class DesignSpec:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:
             raise ConfigError(where, message=f"{where}: invalid TOML ({e}); allowed: a TOML design file") from None
+        except RecursionError:  # nested far beyond MAX_DEPTH
+            data = None
+        _check_depth(data, where)
+        assert data is not None
         sha = hashlib.sha256(text.encode("utf-8")).hexdigest()
         return _parse(data, text=text, sha=sha, base_dir=os.fspath(base_dir), path=path)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], *, base_dir: str | os.PathLike[str] = ".") -> DesignSpec:
+        _check_depth(data, "design")
         text = json.dumps(data, sort_keys=True, default=str)
         sha = hashlib.sha256(text.encode("utf-8")).hexdigest()
         return _parse(data, text=text, sha=sha, base_dir=os.fspath(base_dir), path=None)
@@ -562,7 +573,7 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
             raise _bad(w, dict(cv), "has min > max", "min <= max")
         constraints.append(Constraint(_term(ck, w, skeys, free_keys, base_d), lims.get("max"), lims.get("min")))
 
-    robust = _parse_robust(data.get("robust"), base, leafs)
+    robust = _parse_robust(data.get("robust"), base, leafs, free)
 
     opt = data.get("optimizer", {})
     if not isinstance(opt, Mapping):
@@ -596,7 +607,16 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
     return spec
 
 
-def _parse_robust(r: Any, base: Scenario, leafs: list[str]) -> Robust | None:
+def _free_overlap(key: str, free: Sequence[Free]) -> str | None:
+    """The free key that ``key`` (a dispersed key, one component at a time) would override."""
+    plain = re.sub(r"\[\d+\]$", "", key)
+    for f in free:
+        if f.key == key or f.key == plain:  # the same key, or a component of a free vector
+            return f.key
+    return None
+
+
+def _parse_robust(r: Any, base: Scenario, leafs: list[str], free: Sequence[Free] = ()) -> Robust | None:
     if r is None:
         return None
     if not isinstance(r, Mapping):
@@ -624,19 +644,41 @@ def _parse_robust(r: Any, base: Scenario, leafs: list[str]) -> Robust | None:
             raise _bad(w, k, "indexes past the end of the value", "a valid index") from None
         if isinstance(cur, list):
             raise _bad(w, k, "is an array: vary one component at a time", f'"{kp}[0]"')
+        over = _free_overlap(str(kp), free)
+        if over is not None:
+            raise _bad(w, k, f"is also the free key {_q(over)}: its dispersion would replace the design variable "
+                       "in every run", "a key that is not in [free]")
         if not isinstance(sp, Mapping) or len(sp) != 1 or next(iter(sp)) not in ("uniform", "normal", "values"):
             raise _bad(w, sp, "is not one distribution", "{ uniform = [lo, hi] }, { normal = [mean, std] } or { values = [...] }")
         dist, a = next(iter(sp.items()))
         if dist == "values":
             if not isinstance(a, list) or not a:
                 raise _bad(f"{w}.values", a, "is not a non-empty array", "an array of values")
+            for i, v in enumerate(a):  # each value as the key takes it (type, range, choices)
+                if is_number(cur) and not (is_number(v) and math.isfinite(float(v))):
+                    raise _bad(f"{w}.values[{i}]", v, f"is a {type_name(v)}, expected a finite number",
+                               "finite numbers (a numeric key)")
+                if isinstance(cur, str) and not isinstance(v, str):
+                    raise _bad(f"{w}.values[{i}]", v, f"is a {type_name(v)}, expected a string", "strings (a string key)")
+                try:
+                    base.with_changes({str(kp): v})
+                except (ConfigError, OverflowError) as e:
+                    msg = e.message if isinstance(e, ConfigError) else str(e)
+                    raise ConfigError(f"{w}.values[{i}]", message=f"{w}.values[{i}]: {msg}") from None
             out.append(Dispersion(str(kp), dist, tuple(a)))
             continue
-        if not isinstance(a, list) or len(a) != 2 or not all(is_number(x) and math.isfinite(float(x)) for x in a):
-            raise _bad(f"{w}.{dist}", a, "is not 2 finite numbers", "[lo, hi] or [mean, std]")
-        if (dist == "uniform" and not a[0] < a[1]) or (dist == "normal" and not a[1] > 0):
-            raise _bad(f"{w}.{dist}", a, "needs lo < hi (uniform) or std > 0 (normal)", "a proper distribution")
-        out.append(Dispersion(str(kp), dist, (float(a[0]), float(a[1]))))
+        what = "[lo, hi]" if dist == "uniform" else "[mean, std]"
+        if not isinstance(a, list) or len(a) != 2 or not all(is_number(x) for x in a):
+            raise _bad(f"{w}.{dist}", a, "is not 2 finite numbers", what)
+        try:
+            lo, hi = float(a[0]), float(a[1])
+        except OverflowError:  # a 400-digit integer
+            lo = hi = math.inf
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            raise _bad(f"{w}.{dist}", short_repr(a, 60), "is not 2 finite numbers", what)
+        # the sweep's checks: a uniform wider than double range, a normal that can draw beyond it
+        (_uniform_args if dist == "uniform" else _normal_args)(f"{w}.{dist}", lo, hi)
+        out.append(Dispersion(str(kp), dist, (lo, hi)))
     return Robust(n, stat, seed, tuple(out))
 
 

@@ -515,6 +515,13 @@ def _numbers(dwhere: str, arg: Any, count: int, what: str) -> list[float]:
     return vals
 
 
+def _uniform_args(dwhere: str, a: float, b: float) -> None:
+    if not a < b:
+        raise _bad(dwhere, [a, b], "needs lo < hi", "[lo, hi] with lo < hi")
+    if not math.isfinite(b - a):
+        raise _bad(dwhere, [a, b], "is wider than double range (hi - lo overflows)", "[lo, hi] with hi - lo <= 1.7e308")
+
+
 def _normal_args(dwhere: str, a: float, b: float) -> None:
     if not b > 0:
         raise _bad(dwhere, [a, b], "needs std > 0", "[mean, std] with std > 0")
@@ -639,10 +646,8 @@ def _parse_param(raw_key: Any, spec: Any, base: Scenario, mode: str, known: Sequ
         what = {"uniform": "[lo, hi]", "normal": "[mean, std]", "truncnormal": "[mean, std, lo, hi]"}[dist]
         vals = _numbers(dwhere, arg, 4 if dist == "truncnormal" else 2, what)
         a, b = vals[0], vals[1]
-        if dist == "uniform" and not a < b:
-            raise _bad(dwhere, arg, "needs lo < hi", "[lo, hi] with lo < hi")
-        if dist == "uniform" and not math.isfinite(b - a):
-            raise _bad(dwhere, arg, "is wider than double range (hi - lo overflows)", "[lo, hi] with hi - lo <= 1.7e308")
+        if dist == "uniform":
+            _uniform_args(dwhere, a, b)
         if dist in ("normal", "truncnormal"):
             _normal_args(dwhere, a, b)
         if dist == "truncnormal":
