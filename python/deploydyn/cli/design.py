@@ -55,8 +55,9 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Carry out ``deploydyn design``; returns the exit code."""
-    from ..design.search import LEDGER_NAME, DesignInterrupted, design
-    from ..errors import ConfigError
+    from ..design.search import DesignInterrupted, design
+    from ..errors import ConfigError, SweepRuntimeError
+    from ..sweeps.executors import engine_busy
 
     if args.dask_local is not None and args.dask_local < 1:
         err(f"--dask-local: {args.dask_local} must be >= 1; allowed: a number of worker processes")
@@ -82,13 +83,30 @@ def run(args: argparse.Namespace) -> int:
         except (DesignInterrupted, KeyboardInterrupt) as e:
             signum = stop.signum or signal.SIGINT
             n = getattr(e, "evaluations", None)
-            tail = f"; {n} evaluations are in {os.path.join(args.out, LEDGER_NAME)}; rerun the same command to resume" if n is not None else ""
+            ledger = getattr(e, "ledger", None)
+            if n is not None:
+                tail = f"; {n} evaluations are in {ledger}"
+                if getattr(e, "outputs", False):
+                    tail += f"; the outputs in {args.out} are as they were before"
+                tail += "; rerun the same command to resume"
+            else:
+                tail = f"; nothing written to {args.out}" if isinstance(e, DesignInterrupted) else ""
             sys.stderr.write(f"deploydyn: design interrupted by {signal.Signals(signum).name}{tail}\n")
             sys.stderr.flush()
-            return 128 + int(signum)
+            code = 128 + int(signum)
+            if engine_busy():  # the engine thread is inside the core: do not wait for its batch (as sweep)
+                sys.stdout.flush()
+                os._exit(code)
+            return code
         except ConfigError as e:
             err(str(e))
             return EXIT_USAGE
+        except SweepRuntimeError as e:  # the ledger's I/O faults, an unreachable scheduler: one line, as sweep
+            err(str(e))
+            if engine_busy():
+                sys.stdout.flush()
+                os._exit(EXIT_FAILED)
+            return EXIT_FAILED
         except OSError as e:
             err(os_error_line(e))
             return EXIT_FAILED
@@ -97,9 +115,17 @@ def run(args: argparse.Namespace) -> int:
                 err(f"the evaluations could not be carried out ({type(e).__name__}: {e})")
                 return EXIT_FAILED
             raise
+    if stop.is_set():  # a signal held back while the outputs were put in place: they are complete
+        signum = stop.signum or signal.SIGINT
+        sys.stderr.write(f"deploydyn: design interrupted by {signal.Signals(signum).name}; the outputs are "
+                         f"complete in {args.out}\n")
+        sys.stderr.flush()
+        return 128 + int(signum)
     if not args.quiet:
         print(f"design: {res.message}; {res.evaluations} evaluations ({res.simulations} simulated now, "
               f"{res.runs} runs) in {res.wall_s:.1f} s on {res.runner}")
+        for note in res.notes:
+            print(f"  note: {note}")
         if res.feasible:
             for k, v in res.best.items():
                 print(f"  {k} = {v!r}")

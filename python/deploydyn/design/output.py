@@ -8,20 +8,38 @@
                            compare.png (Krylov angles and rates of both runs)
     DIR/pareto.csv         a list objective: the non-dominated candidates, each with the
     DIR/pareto.png         scenario file pareto/point_NNN.toml
+
+They are written as one set, as ``deploydyn run`` writes a result: assembled in
+``DIR/.outputs.tmp-<pid>`` and renamed into place (:func:`_swap`, with SIGINT/SIGTERM held back
+by the result writer's :func:`deploydyn.io.results_dir._signals_deferred`): the previous set is
+moved aside (``design.json`` first) and removed once the new one (``design.json`` last) is in
+place, so an output of an earlier design never stays beside a newer ``design.json``. A fault
+(a full disk) or a stop while the set is assembled leaves the previous set as it was; the error
+names the file that could not be written.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import functools
 import json
 import math
 import os
+import re
+import shutil
+import threading
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 from ..config import Scenario
 
-__all__ = ["write_outputs"]
+__all__ = ["OUTPUT_NAMES", "write_outputs"]
+
+#: Everything a design writes beside its ledger (one set: replaced together).
+OUTPUT_NAMES = ("best.toml", "convergence.png", "compare", "pareto", "pareto.csv", "pareto.png", "design.json")
+_STAGE_RE = re.compile(r"^\.outputs\.(?:tmp|old)-\d+$")
 
 
 def _atomic_text(path: Path, text: str) -> None:
@@ -39,19 +57,96 @@ def _header(res: Any, what: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_outputs(res: Any, outdir: Path, *, compare: bool = True, figures: bool = True) -> None:
+@contextlib.contextmanager
+def _naming(stage: Path, outdir: Path, name: str) -> Iterator[None]:
+    """An ``OSError`` while the set is assembled names the file as the user will see it
+    (``DIR/compare/optimum/report.html``, not the staging path; else the output ``name`` being
+    written) and says that the previous set stands."""
+    try:
+        yield
+    except OSError as e:
+        fn = str(e.filename) if e.filename else ""
+        if fn.startswith(str(stage)):
+            shown = str(outdir) + fn[len(str(stage)):]
+            shown = re.sub(r"/\.([^/]+)\.tmp-\d+", r"/\1", shown)  # a result's or a file's own temporary name
+        else:
+            shown = fn or str(outdir / name)
+        raise OSError(e.errno, f"cannot write the design's outputs ({e.strerror or e}); the previous outputs "
+                      f"in {outdir} are unchanged", shown) from None
+
+
+def write_outputs(res: Any, outdir: Path, *, compare: bool = True, figures: bool = True,
+                  stop: threading.Event | None = None,
+                  interrupted: Callable[[], BaseException] | None = None) -> None:
+    """Write the set of outputs of ``res`` into ``outdir`` (see the module's docstring).
+    ``stop`` (the CLI's SIGINT/SIGTERM) is answered between files and within 0.05 s during the
+    compare runs by raising ``interrupted()``; the previous set is then left as it was."""
     outdir.mkdir(parents=True, exist_ok=True)
-    if res.best_record is not None and res.feasible:
-        _atomic_text(outdir / "best.toml", _header(res, "the optimum of a design") + res.best_scenario.to_toml())
-    elif (outdir / "best.toml").exists():
-        (outdir / "best.toml").unlink()
-    if res.spec.pareto:
-        _write_pareto(res, outdir, figures)
-    if figures:
-        _convergence(res, outdir / "convergence.png")
-    if compare and res.best_record is not None and res.feasible:
-        _compare(res, outdir / "compare", figures)
-    _atomic_text(outdir / "design.json", json.dumps(res.to_json(), indent=2, allow_nan=False) + "\n")
+    for e in os.scandir(outdir):  # the staging of a design that was killed (the lock is ours)
+        if _STAGE_RE.match(e.name) and e.is_dir(follow_symlinks=False):
+            shutil.rmtree(e.path, ignore_errors=True)
+    stage = outdir / f".outputs.tmp-{os.getpid()}"
+    stage.mkdir()
+
+    def check() -> None:
+        if stop is not None and stop.is_set():
+            raise interrupted() if interrupted is not None else KeyboardInterrupt
+
+    try:
+        check()
+        if res.best_record is not None and res.feasible:
+            with _naming(stage, outdir, "best.toml"):
+                _atomic_text(stage / "best.toml", _header(res, "the optimum of a design") + res.best_scenario.to_toml())
+        if res.spec.pareto:
+            with _naming(stage, outdir, "pareto.csv"):
+                _write_pareto(res, stage, figures)
+        check()
+        if figures:
+            with _naming(stage, outdir, "convergence.png"):
+                _convergence(res, stage / "convergence.png")
+        check()
+        if compare and res.best_record is not None and res.feasible:
+            with _naming(stage, outdir, "compare"):
+                _compare(res, stage / "compare", figures, stop, check)
+        check()
+        with _naming(stage, outdir, "design.json"):
+            _atomic_text(stage / "design.json", json.dumps(res.to_json(), indent=2, allow_nan=False) + "\n")
+        _swap(stage, outdir)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def _swap(stage: Path, outdir: Path) -> None:
+    """Put the set assembled in ``stage`` in place of the previous one, signals held back."""
+    from ..io.results_dir import _signals_deferred
+
+    old = outdir / f".outputs.old-{os.getpid()}"
+    moved_out: list[str] = []
+    moved_in: list[str] = []
+    with _signals_deferred() as deferred:
+        try:
+            with _naming(stage, outdir, ".outputs.old"):
+                old.mkdir()
+                for name in ("design.json", *OUTPUT_NAMES[:-1]):  # design.json first: no set claims completeness
+                    p = outdir / name
+                    if p.exists() or p.is_symlink():
+                        os.replace(p, old / name)
+                        moved_out.append(name)
+                for name in OUTPUT_NAMES:  # design.json last
+                    if (stage / name).exists():
+                        os.replace(stage / name, outdir / name)
+                        moved_in.append(name)
+        except BaseException:
+            for name in reversed(moved_in):  # put the previous set back
+                with contextlib.suppress(OSError):
+                    os.replace(outdir / name, stage / name)
+            for name in reversed(moved_out):
+                with contextlib.suppress(OSError):
+                    os.replace(old / name, outdir / name)
+            shutil.rmtree(old, ignore_errors=True)
+            raise
+        shutil.rmtree(old, ignore_errors=True)
+    deferred.deliver(outdir)
 
 
 def _convergence(res: Any, path: Path) -> None:
@@ -79,17 +174,25 @@ def _convergence(res: Any, path: Path) -> None:
     fig.savefig(path)
 
 
-def _compare(res: Any, cdir: Path, figures: bool) -> None:
+def _compare(res: Any, cdir: Path, figures: bool, stop: threading.Event | None = None,
+             check: Callable[[], None] = lambda: None) -> None:
     from ..api import simulate
     from ..io.results_dir import write_results
+    from .search import _Stopped, on_engine_thread
 
     cdir.mkdir(parents=True, exist_ok=True)
     runs = {"baseline": res.spec.base, "optimum": res.best_scenario}
     results = {}
     for name, sc in runs.items():
-        r = simulate(sc, warn=False)
+        try:
+            r = on_engine_thread(functools.partial(simulate, sc, warn=False), stop)
+        except _Stopped:
+            check()
+            raise
         results[name] = r
+        check()
         write_results(r, cdir / name, force=True, figures=figures, aem=False, report=True)
+        check()
     if figures:
         compare_figure(results["baseline"], results["optimum"], cdir / "compare.png")
 

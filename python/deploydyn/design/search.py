@@ -23,15 +23,17 @@ infeasible candidates the smaller total relative violation ranks first (a penalt
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
 import os
 import re
+import sqlite3
 import sys
 import threading
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -43,27 +45,40 @@ from .._version import __version__
 from ..config import Scenario
 from .spec import Combo, DesignSpec
 from .._extras import need
-from ..errors import ConfigError
-from ..sweeps.executors import DaskExecutor
-from ..sweeps.ledger import connect, remove_files
+from .._util import is_number
+from ..errors import ConfigError, SweepInterrupted
+from ..sweeps.executors import _ENGINE_THREAD, DaskExecutor
+from ..sweeps.ledger import SweepLock, _fault, _reader, connect, io_faults, remove_files
 
 __all__ = ["LEDGER_NAME", "DesignInterrupted", "DesignResult", "design"]
 
 LEDGER_NAME = "design.sqlite"
+#: The advisory lock of a running design on its directory (the sweep's :class:`SweepLock`).
+LOCK_NAME = ".design.lock"
 #: Score of an infeasible candidate: INFEASIBLE * (1 + total relative violation).
 INFEASIBLE = 1e9
 #: Score of a candidate whose run failed (or whose objective is not a number).
 FAILED = 1e12
 _SCHEMA_VERSION = 1
+#: The note of a design whose CMA-ES search had one continuous coordinate (docs/design.md).
+CMAES_1D_NOTE = ("CMA-ES is not defined in one dimension (cma): the one free coordinate was searched in two, "
+                 "the second a dummy coordinate that no candidate uses")
 
 
 class DesignInterrupted(Exception):
-    """The ``stop`` event was set (SIGINT/SIGTERM in the CLI); the ledger keeps every batch."""
+    """The ``stop`` event was set (SIGINT/SIGTERM in the CLI); the ledger keeps every batch.
+    ``evaluations`` is None when the ledger was not yet written; ``outputs``: the phase that
+    was stopped wrote the outputs (the previous ones are left as they were)."""
 
-    def __init__(self, ledger: Path, evaluations: int) -> None:
+    def __init__(self, ledger: Path | None, evaluations: int | None, outputs: bool = False) -> None:
         super().__init__("design interrupted")
         self.ledger = ledger
         self.evaluations = evaluations
+        self.outputs = outputs
+
+
+class _Stopped(Exception):
+    """``stop`` was set while a batch ran on the engine thread."""
 
 
 class _Budget(Exception):
@@ -103,14 +118,72 @@ def _candidate_hash(combo: int, values: Mapping[str, Any]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
+def _damaged(path: Path, e: BaseException) -> ConfigError:
+    return ConfigError(
+        str(path),
+        message=f"{path}: is not a readable deploydyn design ledger ({_fault(e)}); allowed: a ledger written by "
+        "deploydyn design, or --restart (restart=True) to discard it",
+    )
+
+
+@contextlib.contextmanager
+def _ledger_faults(path: Path, doing: str) -> Iterator[None]:
+    """The sweep ledger's one-line faults (:func:`deploydyn.sweeps.ledger.io_faults`: a full
+    disk, a read-only or unreadable file: :class:`LedgerIOError`, exit 1) and, for a file that
+    is not a design ledger or is damaged (garbage, truncated pages, a row that does not decode),
+    a :class:`ConfigError` (exit 2) that names the file and offers ``--restart``."""
+    with io_faults(path, doing):
+        try:
+            yield
+        except ConfigError:
+            raise
+        except sqlite3.OperationalError as e:
+            if "no such table" in str(e) or "no such column" in str(e):
+                raise _damaged(path, e) from None
+            raise
+        except sqlite3.DatabaseError as e:  # not a database, malformed pages
+            raise _damaged(path, e) from None
+        except (ValueError, TypeError, KeyError, IndexError) as e:  # a row or a meta value that does not decode
+            raise _damaged(path, e) from None
+
+
+def _check_ledger_file(path: Path) -> None:
+    """An existing ``design.sqlite`` is a regular file holding the design's tables (read
+    through the sweep's reader, which leaves no ``-wal``/``-shm`` behind)."""
+    if not (path.exists() or path.is_symlink()):
+        return
+    if not path.is_file():
+        raise ConfigError(
+            str(path),
+            message=f"{path}: is not a file; allowed: a design ledger written by deploydyn design, or --restart "
+            "(restart=True) to discard it",
+        )
+    with _ledger_faults(path, "read the ledger"):
+        con = _reader(path)
+        try:
+            con.execute("SELECT key, value FROM meta").fetchall()
+            con.execute("SELECT hash, seq, combo, vals, status, objectives, constraints, violation, score, message, "
+                        "n_failed FROM evals LIMIT 0")
+        finally:
+            con.close()
+
+
 class Ledger:
     """``DIR/design.sqlite``: one row per evaluation, keyed by the candidate's hash (opened and
-    removed like the sweep's ledger, :mod:`deploydyn.sweeps.ledger`; its tables are its own)."""
+    removed like the sweep's ledger, :mod:`deploydyn.sweeps.ledger`; its tables are its own).
+    Faults are one line (:func:`_ledger_faults`)."""
 
     def __init__(self, path: Path, sha256: str, restart: bool) -> None:
         self.path = path
-        if restart and path.exists():
+        self.db: Any = None
+        with _ledger_faults(path, "open the ledger"):
+            self._open(path, sha256, restart)
+
+    def _open(self, path: Path, sha256: str, restart: bool) -> None:
+        if restart and (path.exists() or path.is_symlink()):
             remove_files(path)
+        if str(path) != ":memory:":
+            _check_ledger_file(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         self.db = connect(path, check_same_thread=False)  # the sweep ledger's connection (WAL)
         self.db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
@@ -136,16 +209,18 @@ class Ledger:
         self._seq = int(self.db.execute("SELECT COALESCE(MAX(seq), -1) FROM evals").fetchone()[0]) + 1
 
     def __len__(self) -> int:
-        return int(self.db.execute("SELECT COUNT(*) FROM evals").fetchone()[0])
+        with _ledger_faults(self.path, "read the ledger"):
+            return int(self.db.execute("SELECT COUNT(*) FROM evals").fetchone()[0])
 
     def get(self, hashes: Sequence[str]) -> dict[str, Record]:
         out: dict[str, Record] = {}
         hs = list(dict.fromkeys(hashes))
-        for i in range(0, len(hs), 500):
-            part = hs[i : i + 500]
-            q = "SELECT * FROM evals WHERE hash IN ({})".format(",".join("?" * len(part)))
-            for row in self.db.execute(q, part):
-                out[row[0]] = _row_record(row)
+        with _ledger_faults(self.path, "read the ledger"):
+            for i in range(0, len(hs), 500):
+                part = hs[i : i + 500]
+                q = "SELECT * FROM evals WHERE hash IN ({})".format(",".join("?" * len(part)))
+                for row in self.db.execute(q, part):
+                    out[row[0]] = _row_record(row)
         return out
 
     def put(self, records: Sequence[Record]) -> None:
@@ -157,22 +232,37 @@ class Ledger:
                 (r.hash, r.seq, r.combo, json.dumps(r.values), r.status, json.dumps(_nan_none(r.objectives)),
                  json.dumps(_nan_none(r.constraints)), _finite(r.violation), r.score, r.message, r.n_failed)
             )
-        with self.db:
+        with _ledger_faults(self.path, "write the ledger"), self.db:
             self.db.executemany("INSERT OR IGNORE INTO evals VALUES (?,?,?,?,?,?,?,?,?,?,?)", rows)
 
     def all(self) -> list[Record]:
-        return [_row_record(r) for r in self.db.execute("SELECT * FROM evals ORDER BY seq")]
+        with _ledger_faults(self.path, "read the ledger"):
+            return [_row_record(r) for r in self.db.execute("SELECT * FROM evals ORDER BY seq")]
 
     def meta_json(self, key: str) -> Any:
-        row = self.db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
-        return None if row is None else json.loads(row[0])
+        with _ledger_faults(self.path, "read the ledger"):
+            row = self.db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
+            return None if row is None else json.loads(row[0])
 
     def set_meta_json(self, key: str, value: Any) -> None:
-        with self.db:
+        with _ledger_faults(self.path, "write the ledger"), self.db:
             self.db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, json.dumps(value, default=str)))
 
     def close(self) -> None:
-        self.db.close()
+        """Close, leaving the ledger as one file: the WAL is checkpointed into it first (as the
+        sweep's ledger does), so no ``-wal``/``-shm`` stays unless the disk refuses the pages."""
+        if self.db is None:
+            return
+        try:
+            try:
+                self.db.execute("PRAGMA busy_timeout = 200")
+                self.db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+            except sqlite3.Error:
+                pass
+            self.db.close()
+        except sqlite3.Error:  # pragma: no cover
+            pass
+        self.db = None
 
 
 def _nan_none(xs: Sequence[float]) -> list[float | None]:
@@ -186,7 +276,10 @@ def _finite(x: float) -> float | None:
 def _row_record(row: Sequence[Any]) -> Record:
     h, seq, combo, vals, status, objs, cons, viol, score, msg, nf = row
     f = lambda xs: [math.nan if x is None else float(x) for x in json.loads(xs)]
-    return Record(h, int(combo), json.loads(vals), status, f(objs), f(cons),
+    values = json.loads(vals)
+    if not isinstance(values, dict) or not isinstance(combo, int) or status not in ("ok", "infeasible", "failed"):
+        raise ValueError(f"the evaluation row {seq!r} is not one the design wrote")
+    return Record(h, int(combo), values, status, f(objs), f(cons),
                   math.inf if viol is None else float(viol), float(score), msg, int(nf), int(seq))
 
 
@@ -207,29 +300,66 @@ def remote_batch(spec_jsons: Sequence[str], threads: int = 1) -> list[dict[str, 
     return [_strip(s) for s in simulate_batch(scs, threads=threads)]
 
 
+def on_engine_thread(fn: Callable[[], Any], stop: threading.Event | None) -> Any:
+    """``fn()`` (a batch in the core) on an engine thread named as the sweep's, while this
+    thread answers ``stop`` within 0.05 s as the sweep's executor does: :class:`_Stopped` is
+    raised at once and the batch is abandoned (the CLI exits without waiting for it,
+    :func:`deploydyn.sweeps.executors.engine_busy`). Without ``stop``, ``fn()`` runs here
+    (Ctrl-C reaches the core as ``KeyboardInterrupt``)."""
+    if stop is None:
+        return fn()
+    if stop.is_set():
+        raise _Stopped
+    box: dict[str, Any] = {}
+
+    def work() -> None:
+        try:
+            box["value"] = fn()
+        except BaseException as e:  # noqa: BLE001 - handed to the calling thread
+            box["error"] = e
+
+    th = threading.Thread(target=work, name=_ENGINE_THREAD, daemon=True)
+    th.start()
+    while th.is_alive():
+        th.join(0.05)
+        if stop.is_set() and th.is_alive():
+            raise _Stopped
+    if "error" in box:
+        raise box["error"]
+    return box["value"]
+
+
 class _LocalRunner:
-    def __init__(self, threads: int | None) -> None:
+    def __init__(self, threads: int | None, stop: threading.Event | None = None) -> None:
         self.threads = threads
+        self.stop = stop
         self.label = f"local, {threads or os.cpu_count()} threads"
 
     def run(self, scenarios: Sequence[Scenario]) -> list[dict[str, Any]]:
         from ..api import simulate_batch
 
-        return [_strip(s) for s in simulate_batch(scenarios, threads=self.threads)]
+        sums = on_engine_thread(lambda: simulate_batch(scenarios, threads=self.threads), self.stop)
+        return [_strip(s) for s in sums]
 
     def close(self) -> None:
         pass
 
 
 class _DaskRunner:
-    """Candidates as Dask tasks; the cluster is started (or the scheduler reached) and closed by
-    the sweep's Dask executor (:class:`deploydyn.sweeps.executors.DaskExecutor`)."""
+    """Candidates as Dask tasks; the cluster is started (or the scheduler reached, failing fast
+    on a refused port) and closed by the sweep's Dask executor
+    (:class:`deploydyn.sweeps.executors.DaskExecutor`), on a thread while ``stop`` is watched."""
 
-    def __init__(self, dask_local: int | None, scheduler: str | None) -> None:
+    def __init__(self, dask_local: int | None, scheduler: str | None, stop: threading.Event | None = None) -> None:
         n_local = None if scheduler is not None else int(dask_local or 1)
+        self.stop = stop
         self.executor = DaskExecutor(n_local=n_local, scheduler=scheduler, client=None, threads=1, retries=0)
         try:
-            self.executor.start()
+            self.executor.start_in_background()
+            self.executor.wait_started(stop)
+        except SweepInterrupted:
+            self.executor.close()
+            raise _Stopped from None
         except BaseException:
             self.executor.close()
             raise
@@ -246,9 +376,20 @@ class _DaskRunner:
         size = -(-len(specs) // k)
         chunks = [specs[i : i + size] for i in range(0, len(specs), size)]
         futs = self.client.map(remote_batch, chunks, pure=False)
-        out: list[dict[str, Any]] = []
-        for part in self.client.gather(futs):
-            out.extend(part)
+        try:
+            while not all(f.done() for f in futs):  # answer stop within 0.05 s, as the sweep's executor does
+                if self.stop is not None and self.stop.is_set():
+                    raise _Stopped
+                time.sleep(0.05)
+            out: list[dict[str, Any]] = []
+            for part in self.client.gather(futs):
+                out.extend(part)
+        except BaseException:
+            try:
+                self.client.cancel(futs, force=True)
+            except Exception:  # noqa: BLE001 - stopping anyway
+                pass
+            raise
         return out
 
     def close(self) -> None:
@@ -259,6 +400,27 @@ class _DaskRunner:
 # Evaluating candidates
 # --------------------------------------------------------------------------------------------
 _SEG = re.compile(r"([A-Za-z_]\w*)((?:\[\d+\])*)")
+
+
+#: Numeric summary fields that are null in a run that has no value for them (a run that did not
+#: fail has no ``t_fail_s``); every other null field (``message``) is not a number.
+_NULLABLE = ("t_fail_s", "jacobi_rel_drift")
+
+
+def _field(summary: Mapping[str, Any], name: str) -> Any:
+    """The raw field ``name`` of a summary (KeyError when there is none)."""
+    v: Any = summary
+    try:
+        for part in name.split("."):
+            m = _SEG.fullmatch(part)
+            if m is None:
+                raise KeyError(name)
+            v = v[m.group(1)]
+            for i in re.findall(r"\[(\d+)\]", m.group(2)):
+                v = v[int(i)]
+    except (KeyError, IndexError, TypeError):
+        raise KeyError(name) from None
+    return v
 
 
 def _metric(summary: Mapping[str, Any], name: str) -> float:
@@ -373,7 +535,10 @@ class _Evaluator:
             groups = [(h, v, self._scenarios(combo, v)) for h, v in todo.items()]
             flat = [s for _, _, scs in groups for s in scs]
             t0 = time.perf_counter()
-            sums = self.runner.run(flat)
+            try:
+                sums = self.runner.run(flat)
+            except _Stopped:  # the batch is abandoned: the ledger keeps every finished one
+                raise DesignInterrupted(self.ledger.path, len(self.ledger)) from None
             self.sim_wall += time.perf_counter() - t0
             new, i = [], 0
             for h, v, scs in groups:
@@ -413,8 +578,12 @@ def _run_cmaes(spec: DesignSpec, combo: Combo, ev: _Evaluator, budget: int) -> N
     import cma
 
     d = len(combo.dims)
-    pop = spec.popsize or (4 + int(3 * math.log(d)))
-    x0 = _x0(spec, combo)
+    # cma does not define CMA-ES in one dimension (it warns, then its IPOP restart fails with
+    # "not yet initialized (dimension needed)"): one free coordinate is searched in 2-D, the
+    # second a dummy that no candidate uses (equal candidates hash equal: no extra simulation)
+    pad = 1 if d == 1 else 0
+    pop = spec.popsize or (4 + int(3 * math.log(d + pad)))
+    x0 = _x0(spec, combo) + [0.5] * pad
     rng = np.random.default_rng(np.random.SeedSequence(spec.seed, spawn_key=(combo.index,)))
     start = ev.asked
     restart = 0
@@ -428,13 +597,13 @@ def _run_cmaes(spec: DesignSpec, combo: Combo, ev: _Evaluator, budget: int) -> N
             while not es.stop() and ev.asked - start < budget:
                 X = es.ask()
                 left = budget - (ev.asked - start)
-                recs = ev.evaluate(combo, [list(x) for x in X[:left]])
+                recs = ev.evaluate(combo, [list(x)[:d] for x in X[:left]])
                 if len(recs) < len(X):
                     return
                 es.tell(X, [r.score for r in recs])
         restart += 1
         pop *= 2  # IPOP: restart from a random point with twice the population
-        x0 = list(rng.uniform(0.0, 1.0, d))
+        x0 = list(rng.uniform(0.0, 1.0, d + pad))
 
 
 def _run_de(spec: DesignSpec, combo: Combo, ev: _Evaluator, budget: int) -> None:
@@ -552,12 +721,18 @@ class DesignResult:
     message: str = ""
     runner: str = ""
     sim_wall_s: float = 0.0
+    #: The optimum is the base scenario itself: no candidate of the search did better.
+    best_is_baseline: bool = False
+    #: Notes on how the search ran (also in design.json and printed by the CLI).
+    notes: list[str] = field(default_factory=list)
 
     @property
     def best_scenario(self) -> Scenario:
         """The base with the optimum applied (what ``best.toml`` holds), validated."""
         if self.best_record is None:
             raise ValueError("no candidate was evaluated")
+        if self.best_record.combo < 0:  # the baseline
+            return self.spec.base
         combo = self.spec.combos()[self.best_record.combo]
         return Scenario.from_dict(combo.scenario_dict(self.best_record.values))
 
@@ -576,6 +751,8 @@ class DesignResult:
             "best": self.best,
             "best_objective": obj if math.isfinite(obj) else None,
             "best_objectives": _nan_none(self.best_record.objectives) if self.best_record else None,
+            "best_is_baseline": self.best_is_baseline,
+            "notes": self.notes,
             "constraints": self.constraints,
             "baseline": self.baseline,
             "evaluations": self.evaluations,
@@ -634,8 +811,10 @@ def _constraint_report(spec: DesignSpec, r: Record | None) -> list[dict[str, Any
 # --------------------------------------------------------------------------------------------
 # design()
 # --------------------------------------------------------------------------------------------
-def _check_metrics(spec: DesignSpec, summary: Mapping[str, Any]) -> None:
-    """Every metric name of the objective and constraints is a numeric field of a summary."""
+def _check_metrics(spec: DesignSpec, summary: Mapping[str, Any] | None) -> None:
+    """Every scenario key of the objective and constraints is a number of the base, and every
+    metric name a numeric field of the baseline's summary (not checked when it is None: the
+    baseline run failed)."""
     from .._util import suggest
 
     fields: list[str] = []
@@ -649,11 +828,29 @@ def _check_metrics(spec: DesignSpec, summary: Mapping[str, Any]) -> None:
         elif isinstance(v, (int, float)) or v is None:
             fields.append(p)
 
-    walk({k: v for k, v in summary.items() if k not in ("scenario", "columns", "index")}, "")
+    if summary is not None:
+        walk({k: v for k, v in summary.items() if k not in ("scenario", "columns", "index")}, "")
+    allowed = ("numeric summary.json fields (e.g. max_omega_rad_s, final.krylov_deg[1], bodies.NAME.peak_rate) "
+               "or numeric keys of the base scenario")
+    base_d = spec.base.to_dict()
     for where, terms in (("objective.minimize", spec.objectives), ("constraints", [c.term for c in spec.constraints])):
         for t in terms:
+            for name in t.keys:  # a scenario key in an expression is a number of the base (not a string or a vector)
+                v = _safe_get(spec.base, name)
+                if v is None:
+                    try:
+                        v = keypath.get(base_d, name)
+                    except (KeyError, IndexError, TypeError, ConfigError):
+                        v = 0.0  # a law key the base does not have yet (knots of a septic law)
+                if not is_number(v):
+                    raise ConfigError(where, message=_not_a_number(where, t.text, name, v, allowed))
             for name in t.metrics:
+                if summary is None:
+                    break
                 try:
+                    raw = _field(summary, name)
+                    if isinstance(raw, (list, tuple, Mapping, str)) or (raw is None and name.rsplit(".", 1)[-1] not in _NULLABLE):
+                        raise ConfigError(where, message=_not_a_number(where, t.text, name, raw, allowed))
                     _metric(summary, name)
                 except KeyError:
                     hint = ""
@@ -665,6 +862,19 @@ def _check_metrics(spec: DesignSpec, summary: Mapping[str, Any]) -> None:
                         f"{suggest(name, fields)}; allowed: numeric summary.json fields (e.g. max_omega_rad_s, "
                         "final.krylov_deg[1], bodies.NAME.peak_rate) or keys of the base scenario",
                     ) from None
+
+
+def _not_a_number(where: str, text: str, name: str, v: Any, allowed: str) -> str:
+    from .._util import short_repr, type_name
+
+    if isinstance(v, (list, tuple)):
+        what = f"is a vector of {len(v)} values, not a number"
+        allowed = f"one entry, e.g. {name}[0]; {allowed}"
+    elif v is None:
+        what = "is null in the baseline's summary (a text field such as message), not a number"
+    else:
+        what = f"is a {type_name(v)} ({short_repr(v, 40)}), not a number"
+    return f"{where}: {text!r}: {name!r} {what}; allowed: {allowed}"
 
 
 def _progress_printer(ev: _Evaluator, spec: DesignSpec, t0: float, quiet: bool) -> Callable[..., None]:
@@ -718,29 +928,69 @@ def design(
         sp = DesignSpec.from_dict(spec)
     else:
         sp = DesignSpec.from_file(spec)
-    outdir = Path(out) if out is not None else None
-    if outdir is not None and outdir.exists() and not outdir.is_dir():
-        raise ConfigError(str(outdir), message=f"--out {outdir}: is not a directory")
-    ledger = Ledger(outdir / LEDGER_NAME if outdir is not None else Path(":memory:"), sp.sha256, restart)
-    runner: Any = None
+    outdir = None
+    if out is not None:
+        if not os.fspath(out).strip():
+            raise ConfigError("--out", os.fspath(out), "is empty", "a directory path for the ledger and the outputs")
+        outdir = Path(out)
+        if (outdir.exists() or outdir.is_symlink()) and not outdir.is_dir():
+            raise ConfigError(str(outdir), message=f"--out {outdir}: is not a directory; allowed: a directory for the "
+                              "ledger and the outputs")
+    # one design per directory at a time: the sweep's lock (refused at once, in one line)
+    lock = SweepLock.acquire(outdir, "--out", name=LOCK_NAME, what="design") if outdir is not None else None
     try:
-        runner = _LocalRunner(threads) if dask_local is None and scheduler is None else _DaskRunner(dask_local, scheduler)
+        return _design_locked(sp, outdir, t0, restart=restart, threads=threads, dask_local=dask_local,
+                              scheduler=scheduler, stop=stop, quiet=quiet, compare=compare, figures=figures)
+    finally:
+        if lock is not None:
+            lock.release(remove_dir=True)  # the directory only if this call made it and left it empty
+
+
+def _design_locked(sp: DesignSpec, outdir: Path | None, t0: float, *, restart: bool, threads: int | None,
+                   dask_local: int | None, scheduler: str | None, stop: threading.Event | None, quiet: bool,
+                   compare: bool, figures: bool) -> DesignResult:
+    """The design, once this call holds the directory's lock. Nothing is written before every
+    input is checked: an existing ledger is opened (and refused when it is another design's or
+    damaged), the baseline run checks the metric names, and only then is a new ledger made."""
+    lp = outdir / LEDGER_NAME if outdir is not None else Path(":memory:")
+    ledger: Ledger | None = None
+    runner: Any = None
+
+    def interrupted() -> DesignInterrupted:
+        return DesignInterrupted(None if ledger is None else lp, None if ledger is None else len(ledger))
+
+    try:
+        if outdir is not None and not restart and (lp.exists() or lp.is_symlink()):
+            ledger = Ledger(lp, sp.sha256, False)  # resume: the same design file, an intact ledger
+        try:
+            if dask_local is None and scheduler is None:
+                runner = _LocalRunner(threads, stop)
+            else:
+                runner = _DaskRunner(dask_local, scheduler, stop)
+        except _Stopped:
+            raise interrupted() from None
         if not quiet:
             print(f"design: {sp.path or 'design'} -> {outdir or '(in memory)'}")
             for line in sp.describe():
                 print(line)
-            print(f"  runs on {runner.label}; {len(ledger)} evaluations already in the ledger", flush=True)
+            n_in = len(ledger) if ledger is not None else 0
+            print(f"  runs on {runner.label}; {n_in} evaluations already in the ledger", flush=True)
+        # the baseline: the base scenario itself, run once to check the metric names (its
+        # summary is kept in the ledger), then evaluated like a candidate (not in the budget)
+        s = ledger.meta_json("baseline_summary") if ledger is not None else None
+        if not isinstance(s, dict):
+            try:
+                s = runner.run([sp.base])[0]
+            except _Stopped:
+                raise interrupted() from None
+        _check_metrics(sp, s if s.get("status") != "failed" else None)
+        if ledger is None:
+            ledger = Ledger(lp, sp.sha256, restart)
+        if ledger.meta_json("baseline_summary") is None:
+            ledger.set_meta_json("baseline_summary", s)
         ev = _Evaluator(sp, runner, ledger, stop, lambda: None)
         show = _progress_printer(ev, sp, t0, quiet)
         ev.on_batch = show
-        # the baseline: the base scenario itself, run once to check the metric names (its
-        # summary is kept in the ledger), then evaluated like a candidate (not in the budget)
-        s = ledger.meta_json("baseline_summary")
-        if s is None:
-            s = runner.run([sp.base])[0]
-            ledger.set_meta_json("baseline_summary", s)
-        if s.get("status") != "failed":
-            _check_metrics(sp, s)
         base_combo = Combo(-1, {}, sp.base.to_dict(), (), ())
         base_rec = ev.evaluate(base_combo, values_list=[{}], count=False)[0]
         combos = sp.combos()
@@ -758,15 +1008,22 @@ def design(
         show(True)
         wall = time.perf_counter() - t0
         res = _result(sp, ev, base_rec, wall, runner.label)
+        if sp.method == "cmaes" and any(len(c.dims) == 1 for c in combos):
+            res.notes.append(CMAES_1D_NOTE)
+        n_ledger = len(ledger)
     finally:
         if runner is not None:
             runner.close()
-        ledger.close()
+        if ledger is not None:
+            ledger.close()
     if outdir is not None:
         res.out = outdir
         from .output import write_outputs
 
-        write_outputs(res, outdir, compare=compare, figures=figures)
+        if stop is not None and stop.is_set():
+            raise DesignInterrupted(lp, n_ledger, outputs=True)
+        write_outputs(res, outdir, compare=compare, figures=figures, stop=stop,
+                      interrupted=lambda: DesignInterrupted(lp, n_ledger, outputs=True))
     return res
 
 
@@ -806,12 +1063,54 @@ def _result(sp: DesignSpec, ev: _Evaluator, base_rec: Record, wall: float, label
         "status": base_rec.status,
         "constraints": _constraint_report(sp, base_rec),
     }
+    best = dict(b.values) if b else {}
+    notes: list[str] = []
+    at_base = False
+    if (not sp.pareto and base_rec.feasible and math.isfinite(base_rec.objective) and _base_in_box(sp)
+            and (b is None or not b.feasible or base_rec.objective <= b.objective)):
+        # the baseline is a candidate too: the search did not beat it, so it is the optimum
+        found = (f"the search's best feasible candidate has {b.objective:.9g}" if b is not None and b.feasible
+                 else "no candidate of the search satisfies the constraints")
+        notes.append(f"the optimum is the baseline (the base scenario, objective {base_rec.objective:.9g}): {found}")
+        b, at_base, feasible = base_rec, True, True
+        best = {f.key: v for f in sp.free if (v := _safe_get(sp.base, f.key)) is not None}
+        msg = f"best objective {b.objective:.9g} after {len(recs)} evaluations: the baseline, which no candidate beat"
     return DesignResult(
-        spec=sp, best=dict(b.values) if b else {}, best_objective=b.objective if b else math.nan, feasible=feasible,
+        spec=sp, best=best, best_objective=b.objective if b else math.nan, feasible=feasible,
         constraints=_constraint_report(sp, b), evaluations=len(recs), simulations=ev.simulated, runs=ev.runs,
         wall_s=wall, history=hist, baseline=baseline, best_record=b, records=list(recs), pareto=pareto,
-        message=msg, runner=label, sim_wall_s=ev.sim_wall,
+        message=msg, runner=label, sim_wall_s=ev.sim_wall, best_is_baseline=at_base, notes=notes,
     )
+
+
+def _base_in_box(sp: DesignSpec) -> bool:
+    """The base's values of the free keys lie inside the design space (bounds, choices), so
+    that the baseline is one of its candidates. A law key the base's law shape does not take
+    (knots of a septic law) does not count."""
+    from .spec import SHAPE_KEYS, _law_of
+
+    d = sp.base.to_dict()
+    for f in sp.free:
+        v = _safe_get(sp.base, f.key)
+        if v is None:
+            law = _law_of(f.key)
+            if law is not None:
+                try:
+                    shape = keypath.get(d, law[0]).get("shape", "septic")
+                except (KeyError, IndexError, TypeError, AttributeError, ConfigError):
+                    return False
+                if law[1] not in SHAPE_KEYS.get(shape, ()) and law[1] != "start_s":
+                    continue
+            return False
+        if f.kind == "choice":
+            if v not in f.choices:
+                return False
+        elif f.kind == "vector":
+            if not (isinstance(v, list) and len(v) == f.n and all(is_number(x) and f.lo <= x <= f.hi for x in v)):
+                return False
+        elif not (is_number(v) and f.lo <= v <= f.hi):
+            return False
+    return True
 
 
 def _safe_get(sc: Scenario, key: str) -> Any:

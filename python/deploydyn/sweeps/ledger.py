@@ -214,24 +214,28 @@ class SweepLock:
     lock; :meth:`acquire` checks that the file it locked is still the one at the path.
     """
 
-    def __init__(self, directory: Path, fd: int, created_dir: bool) -> None:
+    def __init__(self, directory: Path, fd: int, created_dir: bool, name: str = LOCK_NAME) -> None:
         self.directory = directory
-        self.path = directory / LOCK_NAME
+        self.path = directory / name
         self._fd: int | None = fd
         self.created_dir = created_dir
 
     @classmethod
-    def acquire(cls, directory: str | os.PathLike[str], label: str = "--out") -> SweepLock:
+    def acquire(
+        cls, directory: str | os.PathLike[str], label: str = "--out", *, name: str = LOCK_NAME, what: str = "sweep"
+    ) -> SweepLock:
+        """Lock ``directory`` (made when missing); ``name``: the lock file (``.design.lock`` for a
+        design), ``what``: the kind of driver, for the messages."""
         d = Path(directory)
         created = False
-        with io_faults(d, "create the sweep directory"):
+        with io_faults(d, f"create the {what} directory"):
             if not d.exists():
                 try:
                     d.mkdir(parents=True)
                     created = True
                 except FileExistsError:
                     pass
-        path = d / LOCK_NAME
+        path = d / name
         for _ in range(100):
             with io_faults(path, "open the lock file"):
                 fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
@@ -249,8 +253,8 @@ class SweepLock:
                 who = f" ({holder})" if holder else ""
                 raise LedgerBusy(
                     label,
-                    message=f"{label} {d}: is in use by another deploydyn sweep{who}; allowed: one "
-                    "sweep per directory at a time: wait for it to end, or choose another --out",
+                    message=f"{label} {d}: is in use by another deploydyn {what}{who}; allowed: one "
+                    f"{what} per directory at a time: wait for it to end, or choose another --out",
                 ) from None
             try:
                 same = os.fstat(fd).st_ino == os.stat(path).st_ino
@@ -268,7 +272,7 @@ class SweepLock:
                 )
             except OSError:  # a full disk: the lock holds anyway, the text is only informative
                 pass
-            return cls(d, fd, created)
+            return cls(d, fd, created, name)
         raise LedgerIOError(f"{path}: cannot lock (the file keeps being replaced)")  # pragma: no cover
 
     def release(self, *, remove_dir: bool = False) -> None:
