@@ -178,7 +178,7 @@ def _compare(res: Any, cdir: Path, figures: bool, stop: threading.Event | None =
              check: Callable[[], None] = lambda: None) -> None:
     from ..api import simulate
     from ..io.results_dir import write_results
-    from .search import _Stopped, on_engine_thread
+    from .engine import Stopped, on_engine_thread
 
     cdir.mkdir(parents=True, exist_ok=True)
     runs = {"baseline": res.spec.base, "optimum": res.best_scenario}
@@ -186,7 +186,7 @@ def _compare(res: Any, cdir: Path, figures: bool, stop: threading.Event | None =
     for name, sc in runs.items():
         try:
             r = on_engine_thread(functools.partial(simulate, sc, warn=False), stop)
-        except _Stopped:
+        except Stopped:
             check()
             raise
         results[name] = r

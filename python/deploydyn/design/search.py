@@ -47,7 +47,9 @@ from .spec import Combo, DesignSpec
 from .._extras import need
 from .._util import is_number
 from ..errors import ConfigError, SweepInterrupted
-from ..sweeps.executors import _ENGINE_THREAD, DaskExecutor
+from ..sweeps.executors import DaskExecutor
+from .engine import Stopped as _Stopped
+from .engine import on_engine_thread
 from ..sweeps.ledger import SweepLock, _fault, _reader, connect, io_faults, remove_files
 
 __all__ = ["LEDGER_NAME", "DesignInterrupted", "DesignResult", "design"]
@@ -75,10 +77,6 @@ class DesignInterrupted(Exception):
         self.ledger = ledger
         self.evaluations = evaluations
         self.outputs = outputs
-
-
-class _Stopped(Exception):
-    """``stop`` was set while a batch ran on the engine thread."""
 
 
 class _Budget(Exception):
@@ -298,35 +296,6 @@ def remote_batch(spec_jsons: Sequence[str], threads: int = 1) -> list[dict[str, 
 
     scs = [Scenario(json.loads(s), _validated=True) for s in spec_jsons]
     return [_strip(s) for s in simulate_batch(scs, threads=threads)]
-
-
-def on_engine_thread(fn: Callable[[], Any], stop: threading.Event | None) -> Any:
-    """``fn()`` (a batch in the core) on an engine thread named as the sweep's, while this
-    thread answers ``stop`` within 0.05 s as the sweep's executor does: :class:`_Stopped` is
-    raised at once and the batch is abandoned (the CLI exits without waiting for it,
-    :func:`deploydyn.sweeps.executors.engine_busy`). Without ``stop``, ``fn()`` runs here
-    (Ctrl-C reaches the core as ``KeyboardInterrupt``)."""
-    if stop is None:
-        return fn()
-    if stop.is_set():
-        raise _Stopped
-    box: dict[str, Any] = {}
-
-    def work() -> None:
-        try:
-            box["value"] = fn()
-        except BaseException as e:  # noqa: BLE001 - handed to the calling thread
-            box["error"] = e
-
-    th = threading.Thread(target=work, name=_ENGINE_THREAD, daemon=True)
-    th.start()
-    while th.is_alive():
-        th.join(0.05)
-        if stop.is_set() and th.is_alive():
-            raise _Stopped
-    if "error" in box:
-        raise box["error"]
-    return box["value"]
 
 
 class _LocalRunner:
