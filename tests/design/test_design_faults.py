@@ -442,8 +442,7 @@ def test_ledger_io_faults_are_one_line(tmp_path: Path, monkeypatch: pytest.Monke
     monkeypatch.setattr(search.Ledger, "put", full)
     with pytest.raises(LedgerIOError, match=r"o/design.sqlite: cannot write the ledger \(database or disk is full\)"):
         design(f, out=tmp_path / "o")
-    assert not (tmp_path / "o" / "design.sqlite-wal").exists()
-    assert not (tmp_path / "o" / LOCK_NAME).exists()
+    assert not (tmp_path / "o").exists()  # the ledger made by this call held nothing: none is left, nor the lock
 
 
 def test_out_is_a_file(tmp_path: Path) -> None:

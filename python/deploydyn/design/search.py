@@ -924,6 +924,7 @@ def _design_locked(sp: DesignSpec, outdir: Path | None, t0: float, *, restart: b
     lp = outdir / LEDGER_NAME if outdir is not None else Path(":memory:")
     ledger: Ledger | None = None
     runner: Any = None
+    created = False  # the ledger was made by this call
 
     def interrupted() -> DesignInterrupted:
         return DesignInterrupted(None if ledger is None else lp, None if ledger is None else len(ledger))
@@ -954,6 +955,7 @@ def _design_locked(sp: DesignSpec, outdir: Path | None, t0: float, *, restart: b
                 raise interrupted() from None
         _check_metrics(sp, s if s.get("status") != "failed" else None)
         if ledger is None:
+            created = outdir is not None
             ledger = Ledger(lp, sp.sha256, restart)
         if ledger.meta_json("baseline_summary") is None:
             ledger.set_meta_json("baseline_summary", s)
@@ -980,6 +982,17 @@ def _design_locked(sp: DesignSpec, outdir: Path | None, t0: float, *, restart: b
         if sp.method == "cmaes" and any(len(c.dims) == 1 for c in combos):
             res.notes.append(CMAES_1D_NOTE)
         n_ledger = len(ledger)
+    except BaseException:
+        if created and ledger is not None:  # a ledger made now that holds no evaluation is no ledger
+            try:
+                empty = len(ledger) == 0
+            except (ConfigError, RuntimeError):
+                empty = False
+            if empty:
+                ledger.close()
+                with contextlib.suppress(OSError):
+                    remove_files(lp)
+        raise
     finally:
         if runner is not None:
             runner.close()
