@@ -982,7 +982,7 @@ def _design_locked(sp: DesignSpec, outdir: Path | None, t0: float, *, restart: b
         if sp.method == "cmaes" and any(len(c.dims) == 1 for c in combos):
             res.notes.append(CMAES_1D_NOTE)
         n_ledger = len(ledger)
-    except BaseException:
+    except BaseException as e:
         if created and ledger is not None:  # a ledger made now that holds no evaluation is no ledger
             try:
                 empty = len(ledger) == 0
@@ -992,6 +992,8 @@ def _design_locked(sp: DesignSpec, outdir: Path | None, t0: float, *, restart: b
                 ledger.close()
                 with contextlib.suppress(OSError):
                     remove_files(lp)
+                if isinstance(e, DesignInterrupted):
+                    raise DesignInterrupted(None, None) from None  # nothing written
         raise
     finally:
         if runner is not None:
