@@ -78,7 +78,7 @@ def test_python_schema_is_the_cores():
     assert [k["path"] for k in core] == [k.path for k in schema_list()]
     # every top-level key of the paper scenario is in the schema and the other way round
     paper = json.loads(_core.paper_scenario_json())
-    optional = {"output": {"target_krylov_deg"}}  # no default: absent unless given
+    optional = {"output": {"target_krylov_deg", "target_window_s"}, "spacecraft": {"size_m"}}  # no default: absent unless given
     for table, keys in SCHEMA.items():
         assert set(keys) - optional.get(table, set()) == set(paper[table]), table
     assert {"name", "kind", "law.shape", "angle_deg", "length_m"} <= set(BODY_SCHEMA)
@@ -223,6 +223,7 @@ def test_core_stub_summary_matches_the_cores_summary():
             "simulation.method": "dop853",
             "torque.gravity_gradient": True,
             "output.target_krylov_deg": [0.0, 0.0, 0.0],
+            "output.target_window_s": 50.0,
         }
     )
     got = set(_core.simulate(sc.to_json())["summary"])

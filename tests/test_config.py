@@ -101,7 +101,7 @@ def test_schema_and_core_know_the_same_keys(paper):
     """The Python schema and the Rust ScenarioSpec must not drift apart."""
     core = json.loads(_core.paper_scenario_json())
     assert set(core) == set(SCHEMA)
-    optional = {"output": {"target_krylov_deg"}}  # keys without a default (absent unless given)
+    optional = {"output": {"target_krylov_deg", "target_window_s"}, "spacecraft": {"size_m"}}  # no default: absent unless given
     for table, keys in SCHEMA.items():
         assert set(core[table]) == set(keys) - optional.get(table, set()), table
     assert set(paper.to_dict()) == set(SCHEMA) | {"bodies"}

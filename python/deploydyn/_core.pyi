@@ -45,6 +45,10 @@ class Summary(TypedDict, total=False):
     libration: dict[str, Any]  # max/min_zenith_angle_deg over the last orbit, state, window_start_s
     final_attitude_error_deg: float  # with output.target_krylov_deg
     attitude_error_t_s: float
+    final_rate_rel_orbital_rad_s: float | None  # |omega - omega_O| at the last row (None: no row)
+    max_attitude_error_deg: float  # with output.target_window_s: over [t_end - W, t_end]
+    target_window_s: float
+    target_window_samples: int
 
 class SimOutput(TypedDict, total=False):
     columns: list[str]  # the run's column names: the 27 of 0.1, then r_C, body and torque columns

@@ -32,6 +32,10 @@ pub struct SpacecraftSpec {
     /// Object id (CCSDS OBJECT_ID).
     #[serde(default = "default_id")]
     pub id: String,
+    /// Edges [m] of the carrier's box along B x, y, z, centred on C1: drawn by the report, and
+    /// a carried body whose drawn shape enters it at an output time is a warning.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size_m: Option<[f64; 3]>,
 }
 
 /// `[antenna]`: the ring antenna unwound from a tape drum (the provider's own parameters).
@@ -294,6 +298,15 @@ fn vec_finite(path: &str, v: &[f64]) -> Result<(), CoreError> {
     Ok(())
 }
 
+/// Most output rows per body at which the interference with the carrier's box is checked.
+pub const INTERFERENCE_MAX_ROWS: usize = 20_000;
+
+/// A point strictly inside the box of half-edges `half` centred on C1 (by more than 1 µm in
+/// every axis: a body resting on a face does not enter the box).
+fn inside_box(p: &[f64; 3], half: &[f64; 3]) -> bool {
+    (0..3).all(|i| p[i].abs() < half[i] - 1e-6)
+}
+
 /// What a validated scenario says about itself beyond errors: warnings for settings that are
 /// allowed but probably not meant (a law cut off by `t_end_s`, one that never starts), and its
 /// carried bodies, built once by the check and reused by the run.
@@ -314,6 +327,7 @@ impl ScenarioSpec {
                 inertia_kgm2: InertiaSpec::Principal([4.0, 4.0, 6.0]),
                 name: default_name(),
                 id: default_id(),
+                size_m: None,
             },
             antenna: Some(AntennaSpec {
                 tape_linear_density_kg_m: 0.148,
@@ -521,13 +535,26 @@ impl ScenarioSpec {
         self.check_limits(max_rows)?;
         let bodies = self.bodies()?;
         crate::columns::check_unique(&bodies, self.torque.gravity_gradient)?;
-        let warnings = self.law_warnings(&bodies);
+        let mut warnings = self.law_warnings(&bodies);
+        warnings.extend(self.interference_warnings(&bodies));
         Ok(Checked { warnings, bodies })
     }
 
     fn check_spacecraft(&self) -> Result<(), CoreError> {
         let sc = &self.spacecraft;
         chk("spacecraft.mass_kg", sc.mass_kg)?;
+        if let Some(size) = sc.size_m {
+            for (i, x) in size.iter().enumerate() {
+                if !(x.is_finite() && *x > 0.0 && *x <= 1e4) {
+                    return Err(CoreError::config(
+                        format!("spacecraft.size_m[{i}]"),
+                        fmt_val(*x),
+                        "is not a box edge",
+                        "three edges > 0 and <= 10000 m (x, y, z)",
+                    ));
+                }
+            }
+        }
         check_inertia("spacecraft.inertia_kgm2", &schema::allowed("spacecraft.inertia_kgm2"), &sc.inertia_kgm2, false)?;
         for (key, v) in [("spacecraft.name", &sc.name), ("spacecraft.id", &sc.id)] {
             if v.trim().is_empty() {
@@ -694,6 +721,54 @@ impl ScenarioSpec {
             }
         }
         Ok(())
+    }
+
+    /// With `spacecraft.size_m`: the first output time at which a body's drawn shape
+    /// ([`crate::mass::CarriedBody::sketch`], sampled along its lines and over its faces; a
+    /// drum is part of the carrier and not checked) lies inside the carrier's box, one warning
+    /// per body. A body only moves within its programme's
+    /// span, so the rows checked are those within it, the first row and the first row after it
+    /// (at most [`INTERFERENCE_MAX_ROWS`] rows per body, evenly chosen, beyond that).
+    fn interference_warnings(&self, bodies: &Bodies) -> Vec<String> {
+        let Some(size) = self.spacecraft.size_m else { return vec![] };
+        let half = size.map(|x| 0.5 * x);
+        let times = self.output_times();
+        let mut warnings = vec![];
+        for nb in &bodies.items {
+            let (t0, t1) = nb.body.motion_span_s();
+            let mut idx: Vec<usize> = (0..times.len()).filter(|&i| times[i] >= t0 && times[i] <= t1).collect();
+            if idx.len() > INTERFERENCE_MAX_ROWS {
+                let n = idx.len();
+                idx = (0..INTERFERENCE_MAX_ROWS).map(|k| idx[k * (n - 1) / (INTERFERENCE_MAX_ROWS - 1)]).collect();
+            }
+            idx.insert(0, 0);
+            if let Some(after) = times.iter().position(|&t| t > t1) {
+                idx.push(after);
+            }
+            let hit = idx.into_iter().find_map(|i| {
+                nb.body
+                    .sketch(times[i])
+                    .iter()
+                    .filter(|p| p.role != crate::mass::sketch::Role::Drum) // a drum is part of the carrier
+                    .find_map(|p| p.sample_points().into_iter().find(|q| inside_box(q, &half)))
+                    .map(|q| (times[i], q))
+            });
+            if let Some((t, q)) = hit {
+                warnings.push(format!(
+                    "bodies.{}: its drawn shape enters the carrier's box (spacecraft.size_m = [{}, {}, {}] m) at \
+                     t = {} s, at ({}, {}, {}) m from C1",
+                    nb.name,
+                    fmt_val(size[0]),
+                    fmt_val(size[1]),
+                    fmt_val(size[2]),
+                    fmt_val(t),
+                    fmt_g4(q[0]),
+                    fmt_g4(q[1]),
+                    fmt_g4(q[2]),
+                ));
+            }
+        }
+        warnings
     }
 
     /// A programme that never starts before `t_end_s`, or is cut off by it; a table law not

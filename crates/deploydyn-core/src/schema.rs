@@ -28,6 +28,12 @@ const SPACECRAFT_KEYS: &[KeyDoc] = &[
     k("spacecraft.inertia_kgm2", Inertia, "kg m^2", "carrier inertia about C1: principal moments or a 3x3 tensor"),
     k("spacecraft.name", Str, "", "object name written to outputs (CCSDS OBJECT_NAME)")
         .extra("non-empty printable ASCII"),
+    k(
+        "spacecraft.size_m",
+        Vec3,
+        "m",
+        "edges of the carrier's box along B x, y, z, centred on C1 (drawing; a body entering it warns)",
+    ),
     k("spacecraft.id", Str, "", "object identifier written to outputs (CCSDS OBJECT_ID)")
         .extra("non-empty printable ASCII"),
 ];

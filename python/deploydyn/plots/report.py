@@ -24,8 +24,8 @@ The 3D view has two scenes with equal axes, both in O axes (x along the velocity
 normal, z the zenith) and turning with the simulated attitude Λ (``p_O = R(Λ) p_B``):
 the whole spacecraft to scale with its origin at C (a 15 m ring dominates once deployed: that is
 the physics), and, with carried bodies, a close-up of the bus with its origin at the carrier
-centre of mass C1. The bus is drawn as the uniform box with the carrier's mass and principal
-moments of inertia. The frames are output rows, dense during the deployments (every body's
+centre of mass C1. The bus is drawn as the box ``spacecraft.size_m`` when the scenario gives
+it, else as the uniform box with the carrier's mass and principal moments of inertia. The frames are output rows, dense during the deployments (every body's
 programme window from the summary) and sparse after (:func:`frame_rows`); the caption gives the
 real times, and the view opens at the first frame at/after every body's end of deployment.
 """
@@ -145,8 +145,11 @@ def _envelope(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS) -> tup
 
 
 def _bus_box_dims(sc: Mapping[str, Any]) -> np.ndarray:
-    """Edge lengths (x, y, z) of the uniform box with the carrier's mass and principal moments."""
+    """Edge lengths (x, y, z) of the bus: ``spacecraft.size_m`` when given, else the uniform box
+    with the carrier's mass and principal moments."""
     craft = sc.get("spacecraft") or {}
+    if craft.get("size_m") is not None:
+        return np.asarray(craft["size_m"], dtype=float)
     m = float(craft.get("mass_kg") or 1.0)
     inertia = np.asarray(craft.get("inertia_kgm2") or [1.0, 1.0, 1.0], dtype=float)
     j = np.diag(inertia) if inertia.shape == (3, 3) else inertia  # a full tensor: its diagonal
@@ -1093,6 +1096,7 @@ def report_html(result: Result, *, wall_s: float | None = None) -> str:
         f'<div class="view" title="3D view: press Play or drag the time slider">{view}</div>'
         '<p class="note">The scene axes are the orbital frame O (x along the orbital velocity, y along '
         "the orbit normal, z to the zenith); the spacecraft turns with the simulated attitude Λ. The bus is the "
+        "box <code>spacecraft.size_m</code> when the scenario gives it, else the "
         "uniform box with the carrier's mass and moments of inertia. A ring's drum is a cylinder along body y "
         "with the current outer winding radius, its ring a circle of the current radius r<sub>k</sub> in the "
         "body x–z plane; a boom is a line from its root on the bare drum core (the outer winding radius of a "

@@ -26,7 +26,6 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TextIO
 
-from .._output import check_output_file, write_atomic
 from .._version import __version__
 from ..config import ConfigError, Scenario  # noqa: F401 - re-exported
 from ..errors import SweepError, SweepInterrupted, SweepRuntimeError

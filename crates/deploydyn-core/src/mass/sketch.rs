@@ -61,6 +61,33 @@ impl Primitive {
 }
 
 /// Sides of a drawn drum.
+impl Primitive {
+    /// Points that stand for the primitive's extent: its points, 8 points along every segment
+    /// of a polyline (lines and outlines), and a barycentric grid of 6 subdivisions over every
+    /// face of a mesh. Enough to find a shape inside a box larger than a few grid cells.
+    pub fn sample_points(&self) -> Vec<[f64; 3]> {
+        let p = &self.points_m;
+        let mut out = p.clone();
+        let lerp = |a: &[f64; 3], b: &[f64; 3], s: f64| [0, 1, 2].map(|i| a[i] + s * (b[i] - a[i]));
+        if self.faces.is_empty() && matches!(self.role, Role::Line | Role::Outline) {
+            for w in p.windows(2) {
+                out.extend((1..8).map(|k| lerp(&w[0], &w[1], k as f64 / 8.0)));
+            }
+        }
+        const N: usize = 6;
+        for f in &self.faces {
+            let [a, b, c] = f.map(|i| p[i as usize]);
+            for i in 0..=N {
+                for j in 0..=N - i {
+                    let (u, v) = (i as f64 / N as f64, j as f64 / N as f64);
+                    out.push([0, 1, 2].map(|k| a[k] + u * (b[k] - a[k]) + v * (c[k] - a[k])));
+                }
+            }
+        }
+        out
+    }
+}
+
 const DRUM_N: u32 = 28;
 /// Points of a drawn circle.
 pub const CIRCLE_N: usize = 121;
