@@ -42,6 +42,7 @@ import fcntl
 import json
 import math
 import os
+import re
 import sqlite3
 import time
 from collections.abc import Iterable, Iterator, Mapping, Sequence
@@ -50,6 +51,7 @@ from typing import Any
 
 import numpy as np
 
+from .._util import short_repr
 from ..errors import SweepError, SweepRuntimeError
 
 __all__ = [
@@ -411,7 +413,72 @@ def read_meta(directory: str | os.PathLike[str]) -> dict[str, str] | None:
             f"{path}: is not a deploydyn sweep ledger (no sweep_sha256 in its meta table); "
             "allowed: a ledger written by deploydyn sweep"
         )
+    problem = _meta_problem(meta)
+    if problem is not None:
+        raise LedgerError(f"{path}: is damaged: {problem}; allowed: a ledger written by deploydyn sweep")
     return meta
+
+
+def _meta_problem(meta: Mapping[str, str]) -> str | None:
+    """What is wrong with the meta entries the readers parse (``parameters``, ``n_runs``,
+    ``sample_plan``), or None: a tampered ledger is one line, never a traceback."""
+    try:
+        params = json.loads(meta.get("parameters", "[]"))
+    except ValueError as e:
+        return f"its meta 'parameters' is not JSON ({e})"
+    ok = isinstance(params, list) and all(
+        isinstance(p, dict)
+        and isinstance(p.get("key"), str)
+        and isinstance(p.get("dist"), str)
+        and isinstance(p.get("args"), list)
+        for p in params
+    )
+    if not ok:
+        return f"its meta 'parameters' is {short_repr(params, 80)}, not a list of {{key, dist, args}} objects"
+    if not re.fullmatch(r"[0-9]{1,12}", meta.get("n_runs", "0") or "0"):
+        return f"its meta 'n_runs' is {short_repr(meta.get('n_runs'), 80)}, not a count"
+    if "sample_plan" in meta:
+        try:
+            plan = json.loads(meta["sample_plan"])
+        except ValueError as e:
+            return f"its meta 'sample_plan' is not JSON ({e})"
+        ints = ("n_runs", "n", "seed")
+        ok = (
+            isinstance(plan, dict)
+            and isinstance(plan.get("names"), list)
+            and all(isinstance(x, str) for x in plan["names"])
+            and all(isinstance(plan.get(k), int) and not isinstance(plan.get(k), bool) for k in ints)
+            and isinstance(plan.get("levels", 4), int)
+        )
+        if not ok:
+            return f"its meta 'sample_plan' is {short_repr(plan, 80)}, not a sample plan"
+    return None
+
+
+def _check_cells(path: Path, names: Sequence[str], rows: Sequence[tuple[Any, ...]], types: Mapping[str, str]) -> None:
+    """Every cell of the runs table has its column's type (a number or NULL in a REAL or
+    INTEGER column, text or NULL in a TEXT one): :class:`SweepError` naming the run and column."""
+    for j, name in enumerate(names):
+        t = types.get(name, "")
+        if t == "REAL":
+            good: Any = lambda v: v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
+            what = "a number or NULL"
+        elif t == "INTEGER":
+            good = lambda v: v is None or (isinstance(v, int) and not isinstance(v, bool))
+            what = "an integer or NULL"
+        elif t == "TEXT":
+            good = lambda v: v is None or isinstance(v, str)
+            what = "text or NULL"
+        else:
+            continue
+        for r in rows:
+            if not good(r[j]):
+                rid = r[names.index("run_id")] if "run_id" in names else "?"
+                raise SweepError(
+                    str(path),
+                    message=f"{path}: is damaged: run {rid} has {short_repr(r[j], 60)} in the {t} column "
+                    f"{name!r}; allowed: {what} (a ledger written by deploydyn sweep)",
+                )
 
 
 class Ledger:
@@ -585,6 +652,7 @@ def _read_ledger(
             types = {str(r[1]): str(r[2]).upper() for r in con.execute("PRAGMA table_info(runs)")}
         finally:
             con.close()
+    _check_cells(ledger_path(d), names, rows, types)
     return meta, names, rows, types
 
 
