@@ -118,7 +118,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("sweeps", "io"),
     ("plots",),
     ("api", "results", "config"),
-    ("keypath", "errors", "_util"),
+    ("keypath", "errors", "_util", "_output"),
     ("_extras", "_version", "_startsig", "_core"),
 )
 #: Imports that are refused whatever the layers say: (importer, imported).

@@ -87,7 +87,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Carry out ``deploydyn export``; returns the exit code."""
+    from .._output import OutputRefused, check_output_file
     from ..errors import MissingExtraError
+    from ..io.czml import CZML_ENDINGS
+    from ..io.oem import OEM_ENDINGS
     from ..io.results_dir import ResultsError, load_results
 
     if not (args.czml or args.oem):
@@ -102,6 +105,12 @@ def run(args: argparse.Namespace) -> int:
         try:
             need("czml3", "CZML export")
         except MissingExtraError as e:
+            err(str(e))
+            return EXIT_USAGE
+    if args.out is not None:  # refused before the result is read
+        try:
+            check_output_file(args.out, CZML_ENDINGS if args.czml else OEM_ENDINGS, key="--out")
+        except OutputRefused as e:
             err(str(e))
             return EXIT_USAGE
     try:
@@ -126,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
                 res, p, step_s=DEFAULT_STEP_S if args.step is None else args.step
             )
             written.append((p, n, "states"))
-    except MissingExtraError as e:
+    except (MissingExtraError, OutputRefused) as e:
         err(str(e))
         return EXIT_USAGE
     except ValueError as e:

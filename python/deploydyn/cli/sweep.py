@@ -217,11 +217,11 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 def _guarded(body: Callable[[], int]) -> int:
     """Run a sweep subcommand's body: a usage error (``SweepError``, ``MissingExtraError``) is one
     line and exit 2, a runtime fault (``SweepRuntimeError``) one line and exit 1."""
-    from ..errors import MissingExtraError, SweepError, SweepRuntimeError
+    from ..errors import ConfigError, MissingExtraError, SweepRuntimeError
 
     try:
         return body()
-    except (SweepError, MissingExtraError) as e:
+    except (ConfigError, MissingExtraError) as e:  # SweepError, and an output path refused
         err(str(e))
         return EXIT_USAGE
     except SweepRuntimeError as e:

@@ -41,6 +41,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._output import check_output_file, write_atomic
 from ..results import dcm_from_quat  # re-exported (deploydyn.io.aem.dcm_from_quat)
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -237,18 +238,8 @@ def write_aem(
         for ti, qi, wi in zip(t.tolist(), q, w_deg, strict=True)
     ]
     text = "\n".join(lines + body + ["DATA_STOP", ""])
-    p = os.fspath(path)
-    tmp = f"{p}.tmp-{os.getpid()}"
-    try:
-        with open(tmp, "w", encoding="ascii", newline="\n") as fh:
-            fh.write(text)
-        os.replace(tmp, p)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    p = check_output_file(path, (".aem",), key="path", own=True)  # the result directory's own file
+    write_atomic(p, lambda tmp: tmp.write_text(text, encoding="ascii", newline="\n"))
 
 
 # --------------------------------------------------------------------------------------------

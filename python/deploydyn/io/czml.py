@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._output import check_output_file, write_atomic
 from .aem import (
     DEFAULT_EPOCH_UTC,
     DEFAULT_OBJECT_ID,
@@ -50,6 +51,8 @@ __all__ = ["CZML_NAME", "czml_document", "fixed_attitude", "gmst_rad", "write_cz
 
 #: File name of the CZML document in a result directory.
 CZML_NAME = "deploydyn.czml"
+#: Endings of a CZML file that an export may replace (:func:`deploydyn._output.check_output_file`).
+CZML_ENDINGS = (".czml", ".json")
 _US = Decimal("0.000001")
 
 
@@ -297,16 +300,6 @@ def write_czml(
         object_id=object_id,
     )
     text = doc.dumps()
-    p = os.fspath(path)
-    tmp = f"{p}.tmp-{os.getpid()}"
-    try:
-        with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-        os.replace(tmp, p)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    p = check_output_file(path, CZML_ENDINGS, key="path")
+    write_atomic(p, lambda tmp: tmp.write_text(text, encoding="utf-8", newline="\n"))
     return len(doc.packets[1].position.cartesian.values) // 4

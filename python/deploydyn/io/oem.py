@@ -29,6 +29,7 @@ from typing import Any, TYPE_CHECKING
 
 import numpy as np
 
+from .._output import check_output_file, write_atomic
 from .aem import (
     DEFAULT_EPOCH_UTC,
     DEFAULT_OBJECT_ID,
@@ -45,6 +46,8 @@ __all__ = ["DEFAULT_STEP_S", "OEM_NAME", "orbit_states", "select_rows", "write_o
 
 #: File name of the OEM in a result directory.
 OEM_NAME = "orbit.oem"
+#: Endings of an OEM file that an export may replace (:func:`deploydyn._output.check_output_file`).
+OEM_ENDINGS = (".oem", ".kvn", ".txt")
 #: Default spacing of the OEM's states [s].
 DEFAULT_STEP_S = 10.0
 #: Same constants as the core (crates/deploydyn-core/src/orbit.rs).
@@ -198,18 +201,8 @@ def write_oem(
         for ti, ri, vi in zip(t.tolist(), r_km.tolist(), v_km_s.tolist(), strict=True)
     ]
     text = "\n".join(lines + body + [""])
-    p = os.fspath(path)
-    tmp = f"{p}.tmp-{os.getpid()}"
-    try:
-        with open(tmp, "w", encoding="ascii", newline="\n") as fh:
-            fh.write(text)
-        os.replace(tmp, p)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    p = check_output_file(path, OEM_ENDINGS, key="path")
+    write_atomic(p, lambda tmp: tmp.write_text(text, encoding="ascii", newline="\n"))
     return int(t.size)
 
 

@@ -9,6 +9,7 @@ matplotlib is imported only when one of these functions is called.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import sys
@@ -16,6 +17,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from .._output import check_output_file, write_atomic
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -273,6 +276,10 @@ LIBRATION_FIGURE = ("fig10_libration", fig_libration)
 FORMATS = ("png", "svg", "pdf")
 
 
+def _save(fig: Any, tmp: Path, *, fmt: str, metadata: Any) -> None:
+    fig.savefig(tmp, format=fmt, metadata=metadata)
+
+
 def write_figures(result: Result, directory: str | os.PathLike[str], fmt: str = "png") -> list[Path]:
     """Save the five figures of :data:`FIGURES` into ``directory`` as ``<stem>.<fmt>`` and, with
     the gravity-gradient torque on, ``fig10_libration``; return their paths.
@@ -295,13 +302,7 @@ def write_figures(result: Result, directory: str | os.PathLike[str], fmt: str = 
         figures.append(LIBRATION_FIGURE)
     for stem, make in figures:
         fig = make(result)
-        path = out / f"{stem}.{fmt}"
-        tmp = out / f".{stem}.{os.getpid()}.{fmt}"
-        try:
-            fig.savefig(tmp, format=fmt, metadata=meta)
-            os.replace(tmp, path)
-        finally:
-            if tmp.exists():
-                tmp.unlink()
+        path = check_output_file(out / f"{stem}.{fmt}", (f".{fmt}",), key="path", own=True)
+        write_atomic(path, functools.partial(_save, fig, fmt=fmt, metadata=meta))
         paths.append(path)
     return paths

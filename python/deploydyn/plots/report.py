@@ -43,6 +43,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._output import check_output_file, write_atomic
 from ..config import deployment_title, scenario_bodies
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -929,11 +930,5 @@ def write_report(result: Result, path: str | os.PathLike[str], *, wall_s: float 
     to ``summary["wall_s"]`` when present).
     """
     text = report_html(result, wall_s=wall_s)
-    p = Path(os.fspath(path))
-    tmp = p.with_name(f".{p.name}.tmp-{os.getpid()}")
-    try:
-        tmp.write_text(text, encoding="utf-8", newline="\n")
-        os.replace(tmp, p)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    p = check_output_file(path, (".html",), key="path", own=True)  # a link or a device is refused
+    write_atomic(p, lambda tmp: tmp.write_text(text, encoding="utf-8", newline="\n"))

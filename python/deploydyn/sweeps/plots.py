@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from .._output import check_output_file, write_atomic
 from .._util import fmt_value, suggest
 from ..errors import SweepError
 from .ledger import METRICS, load_sweep
@@ -196,12 +197,6 @@ def plot_sweep(
         raise _bad(
             "--output", str(target), "has an unknown image type", "a path ending in .png, .svg or .pdf"
         )
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}")
-    try:
-        fig.savefig(tmp, format=fmt, metadata={"Software": None} if fmt == "png" else None)
-        os.replace(tmp, target)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    check_output_file(target, (f".{fmt}",), key="--output")
+    write_atomic(target, lambda tmp: fig.savefig(tmp, format=fmt, metadata={"Software": None} if fmt == "png" else None))
     return target

@@ -26,6 +26,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TextIO
 
+from .._output import check_output_file, write_atomic
 from .._version import __version__
 from ..config import ConfigError, Scenario  # noqa: F401 - re-exported
 from ..errors import SweepError, SweepInterrupted, SweepRuntimeError
@@ -526,21 +527,13 @@ def export_sweep(
         raise _bad("--format", fmt, "is not an export format", "csv | parquet")
     df = load_sweep(directory)
     target = Path(output) if output is not None else Path(directory) / f"sweep.{fmt}"
-    if target.is_dir():
-        raise _bad("--output", str(target), "is a directory", "a file path")
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}")
-    try:
-        if fmt == "csv":
-            df.to_csv(tmp, index=False)
-        else:
-            try:
-                import pyarrow  # noqa: F401
-            except ImportError:
-                raise SweepRuntimeError("parquet export needs pyarrow: pip install pyarrow") from None
-            df.to_parquet(tmp, index=False, engine="pyarrow")
-        os.replace(tmp, target)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    check_output_file(target, (f".{fmt}",) if fmt == "csv" else (".parquet", ".pq"), key="--output")
+    if fmt == "csv":
+        write_atomic(target, lambda tmp: df.to_csv(tmp, index=False))
+    else:
+        try:
+            import pyarrow  # noqa: F401
+        except ImportError:
+            raise SweepRuntimeError("parquet export needs pyarrow: pip install pyarrow") from None
+        write_atomic(target, lambda tmp: df.to_parquet(tmp, index=False, engine="pyarrow"))
     return target

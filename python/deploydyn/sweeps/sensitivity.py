@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from .._extras import need
+from .._output import check_output_file, write_atomic
 from .._util import suggest
 from ..errors import SweepError
 from .ledger import METRIC_DOCS, METRICS, _with_plan, read_runs
@@ -311,22 +312,21 @@ def write_outputs(
     """Write ``DIR/sensitivity.csv`` (the :data:`COLUMNS` of the method) and, unless
     ``plot=False``, the bar chart ``DIR/sensitivity.png``; returns both paths."""
     d = Path(directory)
-    target = Path(csv_path) if csv_path is not None else d / CSV_NAME
+    target = check_output_file(csv_path if csv_path is not None else d / CSV_NAME, (".csv",), key="sensitivity.csv")
+    png: Path | None = None
+    if plot and result.rows:  # both refused before either is written
+        png = check_output_file(png_path if png_path is not None else d / PNG_NAME, (".png",), key="sensitivity.png")
     cols = COLUMNS[result.method]
-    tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}")
-    try:
+
+    def write(tmp: Path) -> None:
         with open(tmp, "w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh, lineterminator="\n")
             w.writerow(cols)
             for r in result.rows:
                 w.writerow([_fmt(r[c]) for c in cols])
-        os.replace(tmp, target)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    png: Path | None = None
-    if plot and result.rows:
-        png = Path(png_path) if png_path is not None else d / PNG_NAME
+
+    write_atomic(target, write)
+    if png is not None:
         _bar_chart(result, png)
     return target, png
 
@@ -372,10 +372,4 @@ def _bar_chart(result: SensitivityResult, path: Path) -> None:
         axes[j // ncols][j % ncols].set_visible(False)
     what = "Sobol' indices" if result.method == "sobol" else "Morris screening"
     fig.suptitle(f"{what}, {result.n_runs} runs", fontsize=11)
-    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}{path.suffix}")
-    try:
-        fig.savefig(tmp, dpi=110)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=110, format=path.suffix.lstrip(".") or "png"))
