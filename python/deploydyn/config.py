@@ -43,10 +43,14 @@ __all__ = [
     "DEFAULT_MAX_ROWS",
     "SCHEMA",
     "TABLES",
+    "file_sha256",
+    "fingerprint_change",
+    "input_fingerprint",
     "json_schema",
     "output_rows",
     "reference_markdown",
     "schema_list",
+    "table_files",
 ]
 
 #: Largest scenario file read (16 MiB) and its deepest nesting of tables and arrays.
@@ -375,6 +379,15 @@ def _resolve_table(table: str, given: Any, defaults: Mapping[str, Any]) -> dict[
     return out
 
 
+def _anchor(v: Any, spec: Key, base_dir: str | None) -> Any:
+    """A file path made absolute: a relative one against ``base_dir`` (the folder of the file
+    that names it), or against the current directory without one (where the core would read
+    it), so that a result, a ledger or a ``best.toml`` names the same file from anywhere."""
+    if spec.kind != "path" or not isinstance(v, str) or not v or os.path.isabs(v):
+        return v
+    return os.path.abspath(os.path.join(base_dir, v) if base_dir else v)
+
+
 def _resolve_body(i: int, b: Any, base_dir: str | None) -> dict[str, Any]:
     where = f"bodies[{i}]"
     if not isinstance(b, Mapping):
@@ -404,9 +417,7 @@ def _resolve_body(i: int, b: Any, base_dir: str | None) -> dict[str, Any]:
         path = f"{prefix}.{k}"
         if k in b:
             v = _check_value(path, b[k], spec)
-            if spec.kind == "path" and base_dir and not os.path.isabs(v):
-                v = os.path.join(base_dir, v)
-            out[k] = v
+            out[k] = _anchor(v, spec, base_dir)
         elif spec.default is not None:
             out[k] = copy.deepcopy(spec.default)
         elif spec.required:
@@ -428,9 +439,7 @@ def _resolve_body(i: int, b: Any, base_dir: str | None) -> dict[str, Any]:
             path = f"{prefix}.law.{k}"
             if k in law:
                 v = _check_value(path, law[k], spec)
-                if spec.kind == "path" and base_dir and not os.path.isabs(v):
-                    v = os.path.join(base_dir, v)
-                lo[k] = v
+                lo[k] = _anchor(v, spec, base_dir)
             elif spec.default is not None:
                 lo[k] = copy.deepcopy(spec.default)
         out["law"] = lo
@@ -646,13 +655,18 @@ class Scenario:
         return copy.deepcopy(self._d[table])
 
     # -- changes ---------------------------------------------------------------------------
-    def with_changes(self, changes: Mapping[str, Any] | None = None, /, **kw: Any) -> Scenario:
+    def with_changes(
+        self, changes: Mapping[str, Any] | None = None, /, *, base_dir: str | os.PathLike[str] | None = None, **kw: Any
+    ) -> Scenario:
         """A new scenario with dotted-path overrides, validated like any other input::
 
             sc.with_changes({"simulation.method": "dop853",
                              "initial.rate_rel_orbital_rad_s[1]": 0.01})
 
-        A whole table can be replaced (``{"antenna": None}`` makes a rigid body).
+        A whole table can be replaced (``{"antenna": None}`` makes a rigid body). A relative
+        table path among the changes (``bodies.X.file``, ``bodies.X.law.file``) resolves
+        against ``base_dir`` (the CLI passes the scenario file's folder), or the current
+        directory without it; the scenario's own paths are absolute already.
         """
         d = copy.deepcopy(self._d)
         items = dict(changes or {})
@@ -661,7 +675,7 @@ class Scenario:
             keypath.assign(d, path, value)
         if "antenna" in items and items["antenna"] is None and "deployment" not in items:
             d["deployment"] = None  # the ring's timing goes with the ring
-        return Scenario.from_dict(d)
+        return Scenario.from_dict(d, base_dir=None if base_dir is None else os.fspath(base_dir))
 
     def check_limits(self, max_rows: int = DEFAULT_MAX_ROWS) -> None:
         """Refuse runaway runs: too many output rows or RK4 steps (raises ConfigError).
@@ -749,3 +763,81 @@ def deployment_title(bodies: Sequence[Mapping[str, Any]]) -> str | None:
     if len(bodies) != 1:
         return None
     return _core.KIND_TITLES.get(str(bodies[0].get("kind")))
+
+
+# --------------------------------------------------------------------------------------------
+# What a run depends on besides the scenario: its table files (resume checks, result copies)
+# --------------------------------------------------------------------------------------------
+def table_files(sc: Scenario | Mapping[str, Any]) -> list[tuple[str, str]]:
+    """``(key path, file)`` of every table file a scenario reads: a table body's
+    ``bodies.NAME.file`` and a table law's ``bodies.NAME.law.file``, in body order."""
+    d = sc.to_dict() if isinstance(sc, Scenario) else sc
+    out: list[tuple[str, str]] = []
+    for b in d.get("bodies") or []:
+        if not isinstance(b, Mapping):
+            continue
+        name = b.get("name")
+        if isinstance(b.get("file"), str) and b["file"]:
+            out.append((f"bodies.{name}.file", b["file"]))
+        law = b.get("law")
+        if isinstance(law, Mapping) and isinstance(law.get("file"), str) and law["file"]:
+            out.append((f"bodies.{name}.law.file", law["file"]))
+    return out
+
+
+def file_sha256(path: str | os.PathLike[str], key: str = "file") -> str:
+    """SHA-256 of a table file's content (ConfigError naming ``key`` and the file when it is
+    not a regular file or cannot be read)."""
+    import hashlib
+    import stat
+
+    p = os.fspath(path)
+    h = hashlib.sha256()
+    try:
+        with open(p, "rb") as fh:
+            if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
+                raise ConfigError(key, message=f"{key}: {p} is not a regular file; allowed: a CSV file")
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                h.update(block)
+    except OSError as e:
+        raise ConfigError(key, message=f"{key}: {p} cannot be read ({e.strerror or e}); allowed: a readable CSV file") from None
+    return h.hexdigest()
+
+
+def input_fingerprint(
+    scenarios: Sequence[Scenario | Mapping[str, Any]], files: Sequence[tuple[str, str]] = ()
+) -> dict[str, Any]:
+    """What runs of these scenarios depend on, as recorded by a resumable command (sweep,
+    design): ``{"scenario": sha256 of the resolved scenarios, "files": {file: sha256 of its
+    content}}`` for every table file they read (and the extra ``files``, ``(key, path)``, e.g.
+    a sweep's varied table paths). Relative paths count from the current directory, where the
+    core reads them. Compare two with :func:`fingerprint_change`."""
+    import hashlib
+
+    dicts = [s.to_dict() if isinstance(s, Scenario) else s for s in scenarios]
+    text = json.dumps(dicts, sort_keys=True, allow_nan=False, default=str)
+    found: dict[str, str] = {}
+    for key, f in [*(kf for d in dicts for kf in table_files(d)), *files]:
+        path = os.path.abspath(f)
+        if path not in found:
+            found[path] = file_sha256(path, key)
+    return {"scenario": hashlib.sha256(text.encode("utf-8")).hexdigest(), "files": found}
+
+
+def fingerprint_change(old: Any, new: Mapping[str, Any]) -> str | None:
+    """What differs between a recorded :func:`input_fingerprint` and the current one, in words
+    ("the table file /x/t.csv changed", "the scenario changed"), or None when they agree. A
+    record that is not a fingerprint counts as a change."""
+    if not isinstance(old, Mapping) or not isinstance(old.get("files"), Mapping):
+        return "the record of the inputs is missing or damaged"
+    if old.get("scenario") != new["scenario"]:
+        return "the resolved base scenario changed"
+    for f, h in new["files"].items():
+        if f not in old["files"]:
+            return f"the table file {f} is new"
+        if old["files"][f] != h:
+            return f"the content of the table file {f} changed"
+    gone = sorted(set(old["files"]) - set(new["files"]))
+    if gone:
+        return f"the table file {gone[0]} is no longer read"
+    return None

@@ -46,13 +46,18 @@ def os_error_line(e: OSError) -> str:
 
 
 def load_scenario(path: str | None, sets: Sequence[str]) -> Any:
-    """The scenario file (the paper's without one) with the ``--set KEY.PATH=VALUE`` overrides."""
+    """The scenario file (the paper's without one) with the ``--set KEY.PATH=VALUE`` overrides.
+    A relative table path given with ``--set`` resolves against the scenario file's folder, as
+    in the file itself (against the current directory for the paper scenario)."""
+    import os
+
     from ..config import Scenario
     from ..keypath import parse_assignment
 
     sc = Scenario.paper() if path is None else Scenario.from_toml(path)
     changes: dict[str, Any] = dict(parse_assignment(item) for item in sets)
-    return sc.with_changes(changes) if changes else sc
+    base_dir = None if path is None else os.path.dirname(os.path.abspath(path))
+    return sc.with_changes(changes, base_dir=base_dir) if changes else sc
 
 
 class Interrupted(BaseException):

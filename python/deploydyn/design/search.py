@@ -40,7 +40,7 @@ import numpy as np
 
 from .. import keypath
 from .._version import __version__
-from ..config import Scenario
+from ..config import Scenario, fingerprint_change, input_fingerprint
 from .spec import Combo, DesignSpec
 from .._extras import need
 from ..errors import ConfigError
@@ -173,6 +173,40 @@ class Ledger:
 
     def close(self) -> None:
         self.db.close()
+
+
+def design_inputs(sp: DesignSpec) -> dict[str, Any]:
+    """The fingerprint of what the design's runs read besides the design file
+    (:func:`deploydyn.config.input_fingerprint`): the base with ``[set]`` and the target, every
+    combination's base, and the content of every table file they (and ``[robust]`` values) name."""
+    extra = []
+    for d in sp.robust.vary if sp.robust is not None else ():
+        if d.dist == "values" and d.key.endswith(".file"):
+            extra += [(d.key, v) for v in d.args if isinstance(v, str)]
+    return input_fingerprint([sp.base, *(c.base for c in sp.combos())], extra)
+
+
+def check_inputs(ledger: Ledger, sp: DesignSpec) -> None:
+    """Record the design's inputs in a new ledger; refuse to resume one whose inputs changed
+    (a changed base scenario, ``[set]`` or table file would mix two physics, and the reported
+    optimum would not be what ``best.toml`` gives)."""
+    now = design_inputs(sp)
+    try:
+        old = ledger.meta_json("inputs")
+        fresh = old is None and len(ledger) == 0 and ledger.meta_json("baseline_summary") is None
+    except ValueError:
+        old, fresh = "damaged", False
+    if fresh:
+        ledger.set_meta_json("inputs", now)
+        return
+    change = fingerprint_change(old, now)
+    if change is not None:
+        ledger.close()
+        raise ConfigError(
+            str(ledger.path),
+            message=f"{ledger.path}: holds a design of other inputs ({change} since it was written); allowed: "
+            "the same base scenario, [set] and table files to resume, or --restart (restart=True) to discard the ledger",
+        )
 
 
 def _nan_none(xs: Sequence[float]) -> list[float | None]:
@@ -722,6 +756,7 @@ def design(
     if outdir is not None and outdir.exists() and not outdir.is_dir():
         raise ConfigError(str(outdir), message=f"--out {outdir}: is not a directory")
     ledger = Ledger(outdir / LEDGER_NAME if outdir is not None else Path(":memory:"), sp.sha256, restart)
+    check_inputs(ledger, sp)  # B2: the base, [set] and table contents, not only the design file
     runner: Any = None
     try:
         runner = _LocalRunner(threads) if dask_local is None and scheduler is None else _DaskRunner(dask_local, scheduler)

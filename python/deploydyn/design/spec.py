@@ -494,7 +494,7 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
         raise _bad("set", sets, f"is a {type_name(sets)}, expected a table", '"key.path" = value entries')
     if sets:
         try:
-            base = base.with_changes(dict(sets))
+            base = base.with_changes(dict(sets), base_dir=base_dir)  # table paths: against this file
         except ConfigError as e:
             raise ConfigError(e.key, message=f"[set]: {e.message}") from None
 

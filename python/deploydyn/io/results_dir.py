@@ -37,8 +37,9 @@ from typing import Any
 
 import numpy as np
 
+from .. import keypath
 from .._extras import need
-from ..config import ConfigError, Scenario, output_rows
+from ..config import ConfigError, Scenario, file_sha256, output_rows, table_files
 from ..errors import MissingExtraError
 from ..results import COLUMNS, Result, split_unit, write_csv, write_csv_table
 
@@ -46,6 +47,7 @@ __all__ = [
     "CSV_NAME",
     "DATA_FORMATS",
     "SUMMARY_NAME",
+    "TABLES_DIR",
     "OutputExistsError",
     "ResultsError",
     "check_data_format",
@@ -62,6 +64,11 @@ __all__ = [
 
 CSV_NAME = "timeseries.csv"
 SUMMARY_NAME = "summary.json"
+#: Folder of a result directory holding a copy of every table file the run read (a table body's
+#: ``file``, a table law's ``file``): ``tables/NAME.csv`` and ``tables/NAME.law.csv``, listed in
+#: summary.json's ``tables`` (key path -> file and sha256). The result is read back from them.
+TABLES_DIR = "tables"
+_TABLE_COPY_RE = re.compile(r"^tables/[A-Za-z0-9_]+(?:\.law)?\.csv$")
 #: ``deploydyn run --format`` -> (file suffix, extra, modules needed to write it). The time
 #: series is ``timeseries<suffix>`` and the mass-property table ``massprops<suffix>``; a result
 #: directory holds one format (the time series is written instead of timeseries.csv, not beside).
@@ -319,6 +326,66 @@ def _write_table(result: Result, kind: str, data_format: str, path: Path) -> Non
         ds.to_netcdf(path, engine="h5netcdf")
 
 
+def _copy_tables(result: Result, tmp: Path) -> dict[str, dict[str, str]]:
+    """Copy every table file of the result's scenario into ``tmp/tables``; return summary.json's
+    ``tables`` entry (key path -> ``{"file": "tables/NAME.csv", "sha256": ...}``)."""
+    out: dict[str, dict[str, str]] = {}
+    if result.scenario is None:
+        return out
+    for key, src in table_files(result.scenario):
+        rel = f"{TABLES_DIR}/{key[len('bodies.') : -len('.file')]}.csv"  # NAME.csv or NAME.law.csv
+        (tmp / TABLES_DIR).mkdir(exist_ok=True)
+        shutil.copyfile(src, tmp / rel)
+        out[key] = {"file": rel, "sha256": file_sha256(tmp / rel, key)}
+    return out
+
+
+def _with_table_copies(d: Path, summary: dict[str, Any]) -> Any:
+    """summary.json's scenario with every table path replaced by the copy in ``d/tables`` that
+    the ``tables`` entry names (checked against its sha256), so that the result reads back
+    wherever the directory is and whatever happened to the original files."""
+    scen = summary.get("scenario")
+    tables = summary.get("tables")
+    if tables is None or not scen:
+        return scen
+    where = d / SUMMARY_NAME
+    if not isinstance(tables, dict) or not isinstance(scen, dict):
+        raise ResultsError(where, "has a 'tables' field that is not an object; allowed: a summary.json written by deploydyn")
+    scen = json.loads(json.dumps(scen))
+    keys = dict(table_files(scen))
+    for key, entry in tables.items():
+        ok = (
+            isinstance(entry, dict)
+            and isinstance(entry.get("file"), str)
+            and _TABLE_COPY_RE.match(entry["file"]) is not None
+            and isinstance(entry.get("sha256"), str)
+        )
+        if not ok or key not in keys:
+            raise ResultsError(
+                where,
+                f"has the tables entry {key!r}: {entry!r}; allowed: a table key of the scenario with "
+                "{'file': 'tables/NAME.csv', 'sha256': ...}",
+            )
+        copy = d / entry["file"]
+        try:
+            regular = stat.S_ISREG(copy.lstat().st_mode)
+        except OSError:
+            regular = False
+        if not regular:
+            raise ResultsError(copy, f"is missing: the copy of the table the run read ({key}); allowed: the result directory as written")
+        try:
+            digest = file_sha256(copy, key)
+        except ConfigError as e:
+            raise ResultsError(copy, e.message) from None
+        if digest != entry["sha256"]:
+            raise ResultsError(
+                copy, f"differs from the table the run read ({key}, sha256 {entry['sha256'][:12]}...); "
+                "allowed: the copy written with the result",
+            )
+        keypath.assign(scen, key, str(copy.resolve()))
+    return scen
+
+
 def tmp_dir_for(out: Path) -> Path:
     return out.parent / f".{out.name}.tmp-{os.getpid()}"
 
@@ -362,6 +429,9 @@ def write_results(
         _write_table(result, "timeseries", data_format, tmp / f"timeseries{suffix}")
         if result.massprops is not None:
             _write_table(result, "massprops", data_format, tmp / f"massprops{suffix}")
+        copies = _copy_tables(result, tmp)
+        if copies:
+            result.summary["tables"] = copies
         if figures and rows:
             from ..plots import write_figures
 
@@ -649,8 +719,9 @@ def load_results(directory: str | os.PathLike[str]) -> Result:
     expected = [str(c) for c in cols] if isinstance(cols, list) and cols else None
     fmt, csv, mp_path = _data_files(d)
     _, data = _READERS[fmt](csv, expected, "timeseries")
+    scen = _with_table_copies(d, summary)
     try:
-        scenario = Scenario.from_dict(summary["scenario"]) if summary.get("scenario") else None
+        scenario = Scenario.from_dict(scen) if scen else None
     except ConfigError as e:
         raise ResultsError(d / SUMMARY_NAME, f"holds an invalid scenario ({e})") from None
     n = data.shape[0]

@@ -28,7 +28,7 @@ from typing import Any, TextIO
 
 from .._output import check_output_file, write_atomic
 from .._version import __version__
-from ..config import ConfigError, Scenario  # noqa: F401 - re-exported
+from ..config import ConfigError, Scenario, fingerprint_change, input_fingerprint  # noqa: F401 - re-exported
 from ..errors import SweepError, SweepInterrupted, SweepRuntimeError
 from .executors import (
     MAX_THREADS,
@@ -62,6 +62,7 @@ from .spec import (
     Sweep,
     _bad,
     canonical_key,  # noqa: F401 - re-exported
+    varied_files,
 )
 
 __all__ = [
@@ -193,8 +194,16 @@ def _positive_int(name: str, value: Any, minimum: int) -> int:
     return int(value)
 
 
+def sweep_inputs(sw: Sweep) -> dict[str, Any]:
+    """The fingerprint of what the sweep's runs read besides the sweep file: the resolved base
+    and the content of every table file it and the ``values`` lists name
+    (:func:`deploydyn.config.input_fingerprint`)."""
+    return input_fingerprint([sw.base], varied_files(sw))
+
+
 def _meta_for(sw: Sweep) -> dict[str, str]:
     return {
+        "inputs": json.dumps(sweep_inputs(sw)),
         "sweep_file": sw.text,
         "sweep_sha256": sw.sha256,
         "sweep_path": os.path.abspath(sw.path) if sw.path else "",
@@ -237,6 +246,19 @@ def _existing(out: Path, sw: Sweep, restart: bool) -> tuple[dict[str, str] | Non
             message=f"--out {out}: the base scenario {json.dumps(sw.base_label)} changed since {lp} was "
             "written; allowed: the same base to resume, or --restart to discard the ledger and start over",
         )
+    now = sweep_inputs(sw)
+    if "inputs" in meta or now["files"]:  # a ledger of an older version has no record: the base check above
+        try:
+            old: Any = json.loads(meta.get("inputs", ""))
+        except ValueError:
+            old = None
+        change = fingerprint_change(old, now)
+        if change is not None:
+            raise SweepError(
+                "--out",
+                message=f"--out {out}: {lp} was written from other inputs ({change}); allowed: the same base "
+                "scenario and table files to resume, or --restart to discard the ledger and start over",
+            )
     if meta.get("deploydyn_version") not in (None, __version__):
         sys.stderr.write(
             f"deploydyn: warning: {lp} was written by deploydyn {meta.get('deploydyn_version')}, "

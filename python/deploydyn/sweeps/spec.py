@@ -679,6 +679,20 @@ def _parse_param(raw_key: Any, spec: Any, base: Scenario, mode: str, known: Sequ
     return [Param(key, dist, tuple(out_vals), sql_type)]
 
 
+def _anchor_files(p: Param, base_dir: str) -> Param:
+    """A varied table path (``bodies.X.file``, ``bodies.X.law.file``) made absolute against the
+    sweep file's folder, as the base scenario's own paths are against the base's."""
+    if p.sql_type != "TEXT" or not p.key.endswith(".file"):
+        return p
+    args = tuple(v if os.path.isabs(v) else os.path.abspath(os.path.join(base_dir, v)) for v in p.args)
+    return dataclasses.replace(p, args=args)
+
+
+def varied_files(sw: Sweep) -> list[tuple[str, str]]:
+    """``(key, path)`` of every table file a sweep's ``values`` lists name."""
+    return [(p.key, v) for p in sw.params if p.sql_type == "TEXT" and p.key.endswith(".file") for v in p.args]
+
+
 def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path: str | None) -> Sweep:
     for k in data:
         if k not in _TOP_KEYS:
@@ -763,7 +777,7 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
     params: list[Param] = []
     seen: dict[str, str] = {}
     for raw_key, spec in vary.items():
-        for p in _parse_param(raw_key, spec, base, mode, known):
+        for p in map(lambda q: _anchor_files(q, base_dir), _parse_param(raw_key, spec, base, mode, known)):
             if p.key in seen:
                 raise _bad(
                     f"vary.{json.dumps(raw_key)}",
