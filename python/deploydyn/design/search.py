@@ -42,7 +42,7 @@ import numpy as np
 
 from .. import keypath
 from .._version import __version__
-from ..config import Scenario
+from ..config import Scenario, fingerprint_change, input_fingerprint
 from .spec import Combo, DesignSpec
 from .._extras import need
 from .._util import is_number
@@ -261,6 +261,40 @@ class Ledger:
         except sqlite3.Error:  # pragma: no cover
             pass
         self.db = None
+
+
+def design_inputs(sp: DesignSpec) -> dict[str, Any]:
+    """The fingerprint of what the design's runs read besides the design file
+    (:func:`deploydyn.config.input_fingerprint`): the base with ``[set]`` and the target, every
+    combination's base, and the content of every table file they (and ``[robust]`` values) name."""
+    extra = []
+    for d in sp.robust.vary if sp.robust is not None else ():
+        if d.dist == "values" and d.key.endswith(".file"):
+            extra += [(d.key, v) for v in d.args if isinstance(v, str)]
+    return input_fingerprint([sp.base, *(c.base for c in sp.combos())], extra)
+
+
+def check_inputs(ledger: Ledger, sp: DesignSpec) -> None:
+    """Record the design's inputs in a new ledger; refuse to resume one whose inputs changed
+    (a changed base scenario, ``[set]`` or table file would mix two physics, and the reported
+    optimum would not be what ``best.toml`` gives)."""
+    now = design_inputs(sp)
+    try:
+        old = ledger.meta_json("inputs")
+        fresh = old is None and len(ledger) == 0 and ledger.meta_json("baseline_summary") is None
+    except ValueError:
+        old, fresh = "damaged", False
+    if fresh:
+        ledger.set_meta_json("inputs", now)
+        return
+    change = fingerprint_change(old, now)
+    if change is not None:
+        ledger.close()
+        raise ConfigError(
+            str(ledger.path),
+            message=f"{ledger.path}: holds a design of other inputs ({change} since it was written); allowed: "
+            "the same base scenario, [set] and table files to resume, or --restart (restart=True) to discard the ledger",
+        )
 
 
 def _nan_none(xs: Sequence[float]) -> list[float | None]:
@@ -932,6 +966,7 @@ def _design_locked(sp: DesignSpec, outdir: Path | None, t0: float, *, restart: b
     try:
         if outdir is not None and not restart and (lp.exists() or lp.is_symlink()):
             ledger = Ledger(lp, sp.sha256, False)  # resume: the same design file, an intact ledger
+            check_inputs(ledger, sp)  # B2: and the same base, [set] and table contents
         try:
             if dask_local is None and scheduler is None:
                 runner = _LocalRunner(threads, stop)
@@ -957,6 +992,7 @@ def _design_locked(sp: DesignSpec, outdir: Path | None, t0: float, *, restart: b
         if ledger is None:
             created = outdir is not None
             ledger = Ledger(lp, sp.sha256, restart)
+            check_inputs(ledger, sp)  # a new ledger records its inputs
         if ledger.meta_json("baseline_summary") is None:
             ledger.set_meta_json("baseline_summary", s)
         ev = _Evaluator(sp, runner, ledger, stop, lambda: None)
