@@ -229,18 +229,8 @@ NOTES = "MODEL" + "-NOTES"
 #: Directories not searched: version control, build and tool caches, environments, run outputs.
 NOT_SEARCHED = {".git", "target", ".venv", "__pycache__", ".mypy_cache", ".pytest_cache", ".hypothesis",
                 "node_modules", "out", ".peers-venv"}  # fmt: skip
-#: TODO(lead): the Rust files that still cite the notes (Python helpers do not edit crates/); each
-#: should cite its docs/model.md section instead. They may stop citing them at any time; every
-#: other file must not. Empty this list once crates/ is done.
-CRATES_TODO = {
-    "crates/deploydyn-core/src/mass/kinds/ring.rs",
-    "crates/deploydyn-core/src/mass/tape.rs",
-    "crates/deploydyn-core/src/mass/law.rs",
-    "crates/deploydyn-core/src/torque.rs",
-    "crates/deploydyn-core/src/scenario.rs",
-    "crates/deploydyn-core/examples/errata.rs",
-    "crates/deploydyn-core/tests/gravity_gradient.rs",
-}
+#: Files allowed to cite the notes: none (the crates' citations now name docs/model.md sections).
+CRATES_TODO: set[str] = set()
 
 
 def files_citing(root: Path, needle: str) -> list[str]:
@@ -267,7 +257,6 @@ def test_no_file_cites_notes_that_are_not_in_the_repository() -> None:
     """The model notes of the audit are not shipped: code and documents cite docs/model.md."""
     citing = set(files_citing(ROOT, NOTES))
     assert not citing - CRATES_TODO, f"cite docs/model.md instead of {NOTES}: {sorted(citing - CRATES_TODO)}"
-    assert all(p.startswith("crates/") for p in CRATES_TODO)
 
 
 def test_the_citation_search_finds_a_citation(tmp_path: Path) -> None:

@@ -23,7 +23,7 @@ enum Variant {
     KrZSignPlus,
     /// Eq. 3 as OCR'd: the K̇_r term missing.
     NoKrDot,
-    /// Eq. 23 as in MODEL-NOTES: without the moment of the wound spiral's steady momentum.
+    /// Eq. 23 as the paper prints it (docs/model.md, "Differences from the paper", row 13): without the moment of the wound spiral's steady momentum.
     NoSpiralMoment,
     /// v_C from the ring's material momentum m_kl(2ṙ_k − ṙ_L) instead of d/dt of the first moment.
     MaterialVc,

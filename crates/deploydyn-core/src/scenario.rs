@@ -319,7 +319,7 @@ pub struct Checked {
 }
 
 impl ScenarioSpec {
-    /// The paper's numerical example (MODEL-NOTES, "The paper's numerical example").
+    /// The paper's numerical example (docs/model.md, "The paper's numerical example").
     pub fn paper() -> Self {
         ScenarioSpec {
             spacecraft: SpacecraftSpec {

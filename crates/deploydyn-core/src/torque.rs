@@ -25,7 +25,7 @@
 //!
 //! Pitch ϑ about y with principal axes otherwise along O: `ẑ_B = (−sin ϑ, 0, cos ϑ)` and
 //! `J_y ϑ̈ = −3 ω_o² (J_x − J_z) sin ϑ cos ϑ`, so the small libration frequency is
-//! `ω_o √(3 (J_x − J_z)/J_y)` (as in MODEL-NOTES) and the pitch is stable for `J_x > J_z`:
+//! `ω_o √(3 (J_x − J_z)/J_y)` (docs/model.md, "Gravity-gradient torque") and the pitch is stable for `J_x > J_z`:
 //! the axis of least inertia points to the zenith. Roll φ about x gives
 //! `J_x φ̈ = −3 ω_o² (J_y − J_z) sin φ cos φ` plus the gyroscopic coupling with yaw; the whole
 //! linearised motion is stable (Lagrange region) for `J_y > J_x > J_z`.
@@ -42,7 +42,7 @@
 //! `h = ½ ω̃ᵀΘω̃ + (3/2) ω_o² ẑᵀΘẑ − ½ ω_o² ŷᵀΘŷ − ω_o ŷᵀK_r`,
 //!
 //! equivalently `h = ½ωᵀΘω + V − ω_o ŷ·(Θω + K_r)`: kinetic energy plus potential minus the
-//! frame rate times the angular momentum. For K_r = 0 it is the MODEL-NOTES expression. It is
+//! frame rate times the angular momentum. For K_r = 0 it is the rigid-body Jacobi integral of docs/model.md. It is
 //! not conserved while Θ or K_r change (deployment).
 
 use crate::mass::SystemProps;

@@ -168,7 +168,7 @@ fn zero_crossings(t: &[f64], x: &[f64]) -> Vec<f64> {
 /// Check 2: Small pitch libration (amplitude 1e-3 rad, ω̃(0) = 0) of Θ = diag(5, 6, 4): the period from
 /// interpolated zero crossings of the pitch angle over about 5.5 periods against
 /// `2π/(ω_o √(3(J_x − J_z)/J_y))` = 8204.18 s. Derivation: `J_y ϑ̈ = −3ω_o²(J_x − J_z) sin ϑ cos ϑ`,
-/// stable for J_x > J_z in our axes (x velocity, z zenith), so MODEL-NOTES's sign is right. The
+/// stable for J_x > J_z in our axes (x velocity, z zenith), as docs/model.md ("Gravity-gradient torque") states. The
 /// amplitude correction (1 + ϑ₀²/4) is 2.5e-7. Measured relative error 2.50e-7 against the
 /// small-amplitude formula, 5.5e-11 against the amplitude-corrected period.
 #[test]

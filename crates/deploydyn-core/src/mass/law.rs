@@ -119,7 +119,7 @@ pub enum Law {
     Spline(SplineLaw),
 }
 
-/// Timing of the three-phase law (MODEL-NOTES "Deployment law").
+/// Timing of the three-phase law (docs/model.md, "Deployment law ψ(t)").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RampLaw {
     /// Start t0 [s].

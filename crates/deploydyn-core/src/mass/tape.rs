@@ -2,7 +2,7 @@
 //! wound tape and the hollow-cylinder idealisation of the tape still on the drum.
 //!
 //! Tape of thickness δ wound on a drum core of radius r0: spiral `ρ = κφ`, `κ = δ/(2π)`, arc length
-//! from φ = 0 `F(φ) = (κ/2)(φ√(1+φ²) + asinh φ)` (MODEL-NOTES, eq. 8). The core is at
+//! from φ = 0 `F(φ) = (κ/2)(φ√(1+φ²) + asinh φ)` (docs/model.md, "The ring-antenna deployer", eq. 8). The core is at
 //! `φ_B = r0/κ`; a tape of length L wound on it ends at `φ_A`, `F(φ_A) − F(φ_B) = L` (eq. 9). When
 //! the outer end of the wound part is at spiral angle `φ_e`, the paid-out length is
 //! `s = F(φ_A) − F(φ_e)` and the outer winding radius `r_L = κ φ_e`. Each body decides how the drum

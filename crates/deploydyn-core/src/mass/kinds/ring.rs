@@ -498,7 +498,7 @@ mod tests {
         .unwrap()
     }
 
-    /// The derived numbers quoted in MODEL-NOTES for the paper's example.
+    /// The derived numbers of docs/model.md, "The paper's numerical example".
     #[test]
     fn paper_geometry_matches_model_notes() {
         let r = paper_ring();
