@@ -141,7 +141,13 @@ pub fn check_epoch(text: &str) -> Result<(), CoreError> {
             return bad("is not an ISO 8601 date-time");
         }
         let (h, mi, s) = (v[0].unwrap_or(0), v[1].unwrap_or(0), v.get(2).copied().flatten().unwrap_or(0));
-        if h > 23 || mi > 59 || s > 59 {
+        if h == 24 && mi == 0 && s == 0 {
+            return bad("is the end of the day, which ISO 8601 writes as 24:00:00 (write the next day's 00:00:00)");
+        }
+        if h > 23 || mi > 59 {
+            return bad("is not a time of day");
+        }
+        if s > 59 {
             return bad("is not a time of day (leap seconds are not supported)");
         }
     }
@@ -172,6 +178,18 @@ mod tests {
     }
 
     /// The frame is orthonormal and right-handed, and turns about its y axis at ω_o.
+    /// B21 of the 0.2 robustness report: 24:00:00 was refused as a leap second.
+    #[test]
+    fn end_of_day_and_bad_times_are_named() {
+        let e = check_epoch("2026-01-01T24:00:00").unwrap_err().to_string();
+        assert!(e.contains("end of the day") && e.contains("next day's 00:00:00"), "{e}");
+        let e = check_epoch("2026-01-01T23:59:60").unwrap_err().to_string();
+        assert!(e.contains("leap seconds"), "{e}");
+        let e = check_epoch("2026-01-01T12:61:00").unwrap_err().to_string();
+        assert!(e.contains("is not a time of day") && !e.contains("leap"), "{e}");
+        assert!(check_epoch("2026-01-02T00:00:00").is_ok());
+    }
+
     #[test]
     fn orbital_frame_turns_about_orbit_normal() {
         let o = CircularOrbit::new(600e3, 0.3, 1.0, 0.2);

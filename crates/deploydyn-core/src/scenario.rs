@@ -534,6 +534,7 @@ impl ScenarioSpec {
         self.check_steps()?;
         self.check_limits(max_rows)?;
         let bodies = self.bodies()?;
+        self.check_table_rows_about_c(&bodies)?;
         crate::columns::check_unique(&bodies, self.torque.gravity_gradient)?;
         let mut warnings = self.law_warnings(&bodies);
         warnings.extend(self.interference_warnings(&bodies));
@@ -559,6 +560,15 @@ impl ScenarioSpec {
         for (key, v) in [("spacecraft.name", &sc.name), ("spacecraft.id", &sc.id)] {
             if v.trim().is_empty() {
                 return Err(CoreError::config(key, fmt_str(v), "is empty", "a non-empty ASCII string"));
+            }
+            if v.trim() != v {
+                // CCSDS KVN values are trimmed by readers: the AEM would read back another name
+                return Err(CoreError::config(
+                    key,
+                    fmt_str(v),
+                    "has leading or trailing blanks, which the CCSDS files do not keep",
+                    "a non-empty ASCII string without leading or trailing blanks",
+                ));
             }
             if !v.chars().all(|c| c.is_ascii() && !c.is_ascii_control()) {
                 return Err(CoreError::config(
@@ -718,6 +728,32 @@ impl ScenarioSpec {
                     ),
                     format!("step_s >= {} s, or method = \"dop853\"", fmt_g4(s.t_end_s / MAX_RK4_STEPS)),
                 ));
+            }
+        }
+        Ok(())
+    }
+
+    /// At every sample of a table body, the whole system's inertia about its centre of mass C
+    /// must be positive definite (the body's own check is about C1: a first moment that moves C
+    /// far from a small inertia passed it and failed the run at t = 0 with no row).
+    fn check_table_rows_about_c(&self, bodies: &Bodies) -> Result<(), CoreError> {
+        use crate::mass::bodies::Body;
+        use crate::mass::{MassPropsProvider, SystemProps};
+        let carrier = self.carrier();
+        for nb in &bodies.items {
+            let Body::Table(tb) = &nb.body else { continue };
+            for (i, &t) in tb.times_s().iter().enumerate() {
+                if SystemProps::aggregate(&carrier, &bodies.mass_props(t), t).is_err() {
+                    return Err(CoreError::config(
+                        format!("bodies.{}.file", nb.name),
+                        format!("line {} (t = {} s)", tb.row_line(i), fmt_val(t)),
+                        "gives, with the carrier and the other bodies, a system inertia about the system's centre of \
+                         mass C that is not positive definite (the first moment S moves C away from where the \
+                         inertia is)",
+                        "a first moment S and inertia J about C1 that a mass distribution can have: \
+                         J - (|S|^2 E - S S^T)/m positive definite",
+                    ));
+                }
             }
         }
         Ok(())

@@ -484,6 +484,68 @@ fn table_body_reproduces_hinge_run() {
     assert!(moved > 1e-6, "{moved:e}");
 }
 
+/// B20 of the 0.2 robustness report: an RK4 step of 0.5 s over a 0.1 s, 3600° hinge programme
+/// ended "ok" with the whole deployment stepped over (the momentum balance cannot notice). Such
+/// a run is now "inaccurate", naming the body and the step that resolves it; a step that gives
+/// the programme 10 000 steps is "ok", and so the status is not set by the step alone.
+#[test]
+fn an_rk4_step_over_a_whole_programme_is_inaccurate() {
+    let mut p = panel(septic(10.0, 0.1, 0.05));
+    p.angle_deg = 3600.0;
+    let mut s = one_panel(BodySpec::Hinge(p));
+    s.simulation.step_s = 0.5;
+    s.simulation.output_step_s = 0.5;
+    s.simulation.t_end_s = 20.0;
+    s.initial.rate_rel_orbital_rad_s = [0.0; 3];
+    let out = run(&s, false).unwrap();
+    assert!(out.summary.max_dkn_kgm2_s < 1e-12, "{}", out.summary.max_dkn_kgm2_s); // the balance holds
+    assert_eq!(out.summary.status, RunStatus::Inaccurate);
+    let m = out.summary.message.unwrap();
+    assert!(
+        m.contains("bodies.panel_px's programme (0.1 s, 10.0 to 10.1 s)") && m.contains("step_s <= 0.025 s"),
+        "{m}"
+    );
+    s.simulation.step_s = 1e-5;
+    s.simulation.t_end_s = 10.5;
+    let fine = run(&s, false).unwrap();
+    assert_eq!(fine.summary.status, RunStatus::Ok, "{:?}", fine.summary.message);
+}
+
+/// B20 of the 0.2 robustness report: a 1 kg table body at S = (100, 0, 0) kg m with a tiny J
+/// passes the C1 check (carrier + J is positive definite) but the system inertia about C is not
+/// (C moves 1.8 m out, and the table's J cannot hold the parallel-axis term): the scenario is
+/// refused naming the file's line, instead of a run that fails at t = 0 with no row. The same
+/// table with the inertia of a point mass at S/m (J = m(|r|²E − r rᵀ), positive semi-definite
+/// about C) is accepted and runs.
+#[test]
+fn a_table_body_that_puts_c_outside_its_inertia_is_refused() {
+    let dir = scratch("far_table");
+    std::fs::create_dir_all(&dir).unwrap();
+    let header = TABLE_BODY_COLUMNS.join(",");
+    let far = dir.join("far.csv");
+    std::fs::write(
+        &far,
+        format!("{header}\n0,100,0,0,1e-3,1e-3,1e-3,0,0,0,0,0,0\n10,100,0,0,1e-3,1e-3,1e-3,0,0,0,0,0,0\n"),
+    )
+    .unwrap();
+    let spec = |file: &std::path::Path| {
+        let mut s = rigid();
+        s.bodies =
+            vec![BodySpec::Table(TableSpec { name: "far".into(), mass_kg: 1.0, file: file.to_str().unwrap().into() })];
+        s.simulation.t_end_s = 10.0;
+        s
+    };
+    let e = spec(&far).validate().unwrap_err().to_string();
+    assert!(e.starts_with("bodies.far.file: line 2 (t = 0.0 s) gives, with the carrier and the other bodies"), "{e}");
+    assert!(e.contains("not positive definite") && e.contains("; allowed: "), "{e}");
+    // a point mass of 1 kg at r = (100, 0, 0) m: J = m(|r|² E − r rᵀ) = diag(0, 1e4, 1e4) about C1
+    let point = dir.join("point.csv");
+    std::fs::write(&point, format!("{header}\n0,100,0,0,0,1e4,1e4,0,0,0,0,0,0\n10,100,0,0,0,1e4,1e4,0,0,0,0,0,0\n"))
+        .unwrap();
+    let out = run(&spec(&point), false).unwrap();
+    assert_eq!(out.summary.status, RunStatus::Ok, "{:?}", out.summary.message);
+}
+
 /// A hinge whose law is `shape = "table"`, fed from a CSV of the septic law's own progress, rate
 /// and acceleration (t_s from the law start, every 10 ms over its 20 s), reproduces the run of
 /// the septic-law hinge (RK4 h = 1e-3, 40 s). Tolerance: 1e-8 rad/s at every output row.

@@ -53,6 +53,8 @@ pub(crate) fn read_csv_table(
 ) -> Result<CsvTable, CoreError> {
     let file = path.display().to_string();
     let text = read_regular_file(path, key, &file)?;
+    // A UTF-8 byte-order mark (spreadsheets write one) is not part of the first column's name.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let allowed_cols = || {
         let mut s = required.join(",");
         if !optional.is_empty() {
@@ -120,6 +122,14 @@ fn header_slots(
     let mut seen = vec![false; required.len() + optional.len()];
     let mut unknown = Vec::new();
     for name in header {
+        if name.is_empty() {
+            return Err(CoreError::config(
+                key,
+                "(empty)",
+                format!("is a column name in {file} line {hline} (a trailing or doubled comma in the header?)"),
+                allowed_cols(),
+            ));
+        }
         match slot_of_name(name) {
             Some(s) if seen[s] => {
                 return Err(CoreError::config(
@@ -279,6 +289,21 @@ mod tests {
         let (names, cols) = read_csv_columns(&p, "k", &["t_s", "progress"], &["progress_rate_1_s"]).unwrap();
         assert_eq!(names, vec!["t_s", "progress"]);
         assert_eq!(cols, vec![vec![0.0, 1.5, 3.0], vec![0.0, 0.5, 1.0]]);
+    }
+
+    /// B21 of the 0.2 robustness report: a UTF-8 byte-order mark gave an invisible unknown
+    /// column; a trailing comma an empty one. The mark is skipped, the empty name is said.
+    #[test]
+    fn a_byte_order_mark_is_skipped_and_an_empty_column_is_named() {
+        let p = temp_file("bom.csv", "\u{feff}t_s,progress\n0,0\n1,1\n");
+        let (names, cols) = read_csv_columns(&p, "k", &["t_s", "progress"], &[]).unwrap();
+        assert_eq!(names, vec!["t_s", "progress"]);
+        assert_eq!(cols[1], vec![0.0, 1.0]);
+        let e = err("trail.csv", "t_s,progress,\n0,0\n1,1\n");
+        assert!(
+            e.starts_with("law.file: (empty) is a column name in") && e.contains("trailing or doubled comma"),
+            "{e}"
+        );
     }
 
     #[test]

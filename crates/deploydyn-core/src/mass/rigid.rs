@@ -98,7 +98,9 @@ pub fn check_inertia(
     if let InertiaSpec::Principal(d) = inertia {
         for (i, m) in d.iter().enumerate() {
             if !(*m > 0.0 || (allow_flat && *m == 0.0)) {
-                return Err(CoreError::config(format!("{shown}[{i}]"), fmt_val(*m), "must be > 0", allowed.clone()));
+                let rule =
+                    if allow_flat { "must be >= 0 (0 for a point mass or a thin rod's axis)" } else { "must be > 0" };
+                return Err(CoreError::config(format!("{shown}[{i}]"), fmt_val(*m), rule, allowed.clone()));
             }
         }
     }
@@ -115,7 +117,11 @@ pub fn check_inertia(
     let mut e: Vec<f64> = SymmetricEigen::new(sym).eigenvalues.iter().copied().collect();
     e.sort_by(|a, b| a.total_cmp(b));
     if !(e[0] > 0.0 || (allow_flat && e[0] >= -1e-12 * scale)) {
-        return bad(format!("is not positive definite (eigenvalues {e:?})"));
+        return bad(if allow_flat {
+            format!("is not positive semi-definite (eigenvalues {e:?})")
+        } else {
+            format!("is not positive definite (eigenvalues {e:?})")
+        });
     }
     let total = e.iter().map(|x| x.abs()).sum::<f64>();
     if e[2] > e[0] + e[1] + 1e-12 * total {

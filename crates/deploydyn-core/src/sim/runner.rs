@@ -84,6 +84,12 @@ pub fn run_with(
     let (bodies_out, all_complete, min_ramp) = body_summaries(&obs, s.t_end_s);
     if method == Method::Rk4 && status != RunStatus::Failed {
         warnings.extend(rk4_step_warnings(s.step_s, obs.max_w.max(orbit.rate_rad_s), min_ramp));
+        if status == RunStatus::Ok {
+            if let Some(m) = stepped_over(s.step_s, &bodies_out) {
+                status = RunStatus::Inaccurate;
+                message = Some(m);
+            }
+        }
     }
     let libration = libration(spec, &obs, &mut warnings);
     let kn0 = obs.kn0.unwrap_or_else(Vector3::zeros);
@@ -233,6 +239,33 @@ fn body_summaries(obs: &Observer, t_end: f64) -> (Vec<BodySummary>, bool, f64) {
         });
     }
     (out, all_complete, min_ramp)
+}
+
+/// Most of a programme one RK4 step may cover: fewer than 4 steps across a body's whole
+/// motion cannot resolve it (the momentum balance does not notice: the step integrates the
+/// mass properties it samples exactly, so a deployment stepped over still conserves K_N).
+pub const MIN_STEPS_PER_PROGRAMME: f64 = 4.0;
+
+/// Why an RK4 run steps over a body's programme (a step longer than a quarter of its motion),
+/// or `None`.
+fn stepped_over(h: f64, bodies: &[BodySummary]) -> Option<String> {
+    let b = bodies
+        .iter()
+        .filter(|b| b.span_s.1 > b.span_s.0)
+        .min_by(|a, b| (a.span_s.1 - a.span_s.0).total_cmp(&(b.span_s.1 - b.span_s.0)))?;
+    let span = b.span_s.1 - b.span_s.0;
+    (h * MIN_STEPS_PER_PROGRAMME > span).then(|| {
+        format!(
+            "the RK4 step simulation.step_s = {} s is longer than a quarter of bodies.{}'s programme ({} s, {} to {} s): \
+             the deployment is stepped over; use step_s <= {} s (or well below) or method = \"dop853\"",
+            fmt_val(h),
+            b.name,
+            fmt_g4(span),
+            fmt_val(b.span_s.0),
+            fmt_val(b.span_s.1),
+            fmt_g4(span / MIN_STEPS_PER_PROGRAMME)
+        )
+    })
 }
 
 /// RK4 resolution (steps above 0.1 s): warn when a step covers more than 0.05 rad of the

@@ -140,6 +140,11 @@ impl TableBody {
         &self.t_s
     }
 
+    /// The file line (or 1-based row) of sample `i`.
+    pub fn row_line(&self, i: usize) -> usize {
+        self.rows[i]
+    }
+
     /// The tabulated inertia tensor about C1 at row index `i` (0-based) [kg m²].
     pub fn row_inertia_kgm2(&self, i: usize) -> Matrix3<f64> {
         let y = |k: usize| self.y[k][i];
