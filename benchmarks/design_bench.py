@@ -109,8 +109,9 @@ def sequencing(out: dict, tmp: Path) -> None:
     out["sequencing"] = {
         "wall_s": wall, "evaluations": res.evaluations, "baseline_error_deg": res.baseline["objective"],
         "best_error_deg": res.best_objective, "best": res.best, "constraints": res.constraints,
-        "best_toml_rerun_error_deg": rerun["final_attitude_error_deg"],
-        "rerun_abs_diff": abs(rerun["final_attitude_error_deg"] - res.best_objective),
+        "best_toml_rerun_error_deg": rerun["max_attitude_error_deg"],
+        "rerun_abs_diff": abs(rerun["max_attitude_error_deg"] - res.best_objective),
+        "best_final_rate_rel_orbital_rad_s": rerun["final_rate_rel_orbital_rad_s"],
         "timing_only_best_error_deg": t_only.best_objective, "timing_only_best": t_only.best,
     }
 

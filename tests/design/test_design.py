@@ -266,7 +266,7 @@ def test_sequencing_outputs_and_best_toml_rerun(tmp_path: Path) -> None:
     assert set(j) >= {"best", "best_objective", "constraints", "evaluations", "wall_s", "history"}
     assert j["evaluations"] == 150 and len(j["history"]) == 150
     rerun = dd.simulate(dd.Scenario.from_toml(out / "best.toml"), warn=False).summary
-    assert abs(rerun["final_attitude_error_deg"] - j["best_objective"]) <= 1e-9
+    assert abs(rerun["max_attitude_error_deg"] - j["best_objective"]) <= 1e-9
     assert all(c["satisfied"] for c in j["constraints"])
 
 

@@ -859,6 +859,8 @@ def _check_metrics(spec: DesignSpec, summary: Mapping[str, Any] | None) -> None:
                     hint = ""
                     if name == "final_attitude_error_deg" and spec.target_krylov_deg is None:
                         hint = " (set [objective] target_krylov_deg to get it)"
+                    if name == "max_attitude_error_deg":
+                        hint = " (set [objective] target_krylov_deg and window_s to get it)"
                     raise ConfigError(
                         where,
                         message=f"{where}: {t.text!r}: {name!r} is neither a metric nor a scenario key{hint}"

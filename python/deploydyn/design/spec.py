@@ -10,6 +10,7 @@
     [objective]
     minimize = "final_attitude_error_deg"       # a metric, { expr = "..." } or a list (Pareto)
     target_krylov_deg = [0.0, 0.0, 0.0]         # -> output.target_krylov_deg
+    window_s = 100.0                            # -> output.target_window_s (max_attitude_error_deg)
     at = "t_end"                                # -> output.target_at
     [constraints]
     "max_omega_rad_s" = { max = 0.05 }
@@ -62,7 +63,7 @@ MAX_BUDGET = 10_000_000
 MAX_COMBOS = 64
 MAX_ROBUST_N = 100_000
 _TOP = ("base", "set", "free", "objective", "constraints", "robust", "optimizer")
-_OBJ_KEYS = ("minimize", "target_krylov_deg", "at")
+_OBJ_KEYS = ("minimize", "target_krylov_deg", "at", "window_s")
 _ROBUST_KEYS = ("n", "statistic", "seed", "vary")
 _OPT_KEYS = ("method", "budget", "seed", "popsize", "sigma0")
 #: The law keys each programme shape takes (besides ``shape`` and ``start_s``).
@@ -525,6 +526,18 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
         base = base.with_changes({"output.target_krylov_deg": [float(x) for x in target], "output.target_at": at})
     elif "at" in obj:
         base = base.with_changes({"output.target_at": at})
+    if "window_s" in obj:
+        window = obj["window_s"]
+        if target is None:
+            raise _bad("objective.window_s", window, "has no effect without objective.target_krylov_deg",
+                       "target_krylov_deg = [roll, pitch, yaw] with it, or no window_s")
+        if not is_number(window):
+            raise _bad("objective.window_s", window, f"is a {type_name(window)}, expected a number",
+                       "a window in s, 0 < window_s <= simulation.t_end_s")
+        try:
+            base = base.with_changes({"output.target_window_s": float(window)})
+        except ConfigError as e:
+            raise ConfigError("objective.window_s", message=f"objective.window_s: {e.message}") from None
     base_d = base.to_dict()
     leafs = list(keypath.leaf_paths(base_d))
 

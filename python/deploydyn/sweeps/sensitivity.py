@@ -290,6 +290,8 @@ def analyze_sweep(
 def _why_null(metric: str) -> str:
     if metric == "final_attitude_error_deg":
         return "set output.target_krylov_deg in the base scenario"
+    if metric == "max_attitude_error_deg":
+        return "set output.target_krylov_deg and output.target_window_s in the base scenario"
     if metric.startswith("libration") or metric == "max_gg_torque_nm":
         return "it needs torque.gravity_gradient = true"
     return "failed or cut-off runs have none"
