@@ -203,6 +203,7 @@ def test_a_documented_command_block_runs(block: tuple[str, str], tmp_path: Path)
         pytest.skip(how.reason)
     doc, lang, body = next((d, lg, b) for d, lg, b in _all_blocks() if _key(d, b) == block)
     shutil.copytree(ROOT / "examples", tmp_path / "examples")
+    (tmp_path / "docs").mkdir()  # as in a clone: the README regenerates its figures there
     for name, edits in how.edits.items():
         p = tmp_path / name
         text = p.read_text(encoding="utf-8")
