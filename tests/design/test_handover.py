@@ -56,3 +56,16 @@ def test_the_shipped_design_holds_its_target_over_a_window() -> None:
     assert sp.base.to_dict()["output"]["target_window_s"] == 100.0
     text = (EX / "design_sequence.toml").read_text()
     assert 'minimize = "max_attitude_error_deg"' in text and "hand-over" in text
+
+
+def test_the_hand_over_metrics_are_objectives_and_constraints() -> None:
+    from deploydyn.design import design
+
+    spec = _spec(target_krylov_deg=[0.0, 0.0, 0.0], window_s=50.0)
+    spec["constraints"] = {"final_rate_rel_orbital_rad_s": {"max": 1.0}}
+    res = design(spec, out=None, quiet=True, compare=False, figures=False)
+    assert res.feasible and res.evaluations == 4
+    rerun = dd.simulate(res.best_scenario, warn=False).summary
+    assert rerun["max_attitude_error_deg"] == pytest.approx(res.best_objective, abs=1e-9)
+    (c,) = res.constraints
+    assert c["value"] == pytest.approx(rerun["final_rate_rel_orbital_rad_s"], abs=1e-15)
