@@ -360,7 +360,9 @@ def test_a_sweep_over_table_files_resolves_and_hashes_them(tmp_path: Path, monke
 
 def _hinge_base(d: Path, law: str) -> None:
     (d / "base.toml").write_text(
-        f"""[[bodies]]
+        f"""[spacecraft]
+from = "paper"
+[[bodies]]
 name = "panel"
 kind = "hinge"
 mass_kg = 2.0
