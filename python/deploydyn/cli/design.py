@@ -110,6 +110,13 @@ def run(args: argparse.Namespace) -> int:
         except OSError as e:
             err(os_error_line(e))
             return EXIT_FAILED
+        except MemoryError:  # B15: one line, never a traceback (a batch is run in bounded chunks)
+            err(f"{args.design_file}: out of memory while running the design; allowed: a smaller robust.n, "
+                "optimizer.popsize or simulation grid (fewer output rows per run), or more memory")
+            if engine_busy():
+                sys.stdout.flush()
+                os._exit(EXIT_FAILED)
+            return EXIT_FAILED
         except Exception as e:  # Dask trouble and the like: one line, exit 1
             if type(e).__module__.startswith(("distributed", "dask", "tornado", "asyncio")) or isinstance(e, (TimeoutError, RuntimeError)):
                 err(f"the evaluations could not be carried out ({type(e).__name__}: {e})")

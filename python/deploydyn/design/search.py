@@ -448,6 +448,23 @@ def _metric(summary: Mapping[str, Any], name: str) -> float:
     return float(v)
 
 
+#: The most scenarios a design runs in one call of its runner (B15 of the 0.2 robustness report):
+#: a batch of popsize candidates x robust.n dispersions (up to 100 000 x 100 000) is run in chunks
+#: of this many, each reduced to its numbers before the next is made. A scenario and its summary
+#: are a few kB each: a chunk holds some tens of MB, enough to keep every core and Dask worker busy.
+MAX_BATCH_RUNS = 4096
+
+
+@dataclass
+class _Runs:
+    """What the runs of one candidate have given so far: each term's values, the failures."""
+
+    per_term: list[list[float]]
+    n: int = 0
+    n_failed: int = 0
+    message: str | None = None
+
+
 class _Evaluator:
     def __init__(self, spec: DesignSpec, runner: Any, ledger: Ledger, stop: threading.Event | None,
                  on_batch: Callable[[], None]) -> None:
@@ -464,49 +481,50 @@ class _Evaluator:
         self.records: list[Record] = []  # in the order asked (duplicates included)
         self.sim_wall = 0.0
 
-    # the scenarios of one candidate: nominal, or one per dispersion
-    def _scenarios(self, combo: Combo, values: Mapping[str, Any]) -> list[Scenario]:
+    # the scenarios of one candidate: nominal, or one per dispersion (made one at a time, as the
+    # chunks of a batch take them)
+    def _scenarios(self, combo: Combo, values: Mapping[str, Any]) -> Iterator[Scenario]:
         d = combo.scenario_dict(values)
         if self.draws is None:
-            return [Scenario(d, _validated=True)]  # every rule is checked again by the core
-        out = []
+            yield Scenario(d, _validated=True)  # every rule is checked again by the core
+            return
         js = json.dumps(d)
         for disp in self.draws:
             dd_ = json.loads(js)
             for k, v in disp.items():
                 keypath.assign(dd_, k, v)
-            out.append(Scenario(dd_, _validated=True))
-        return out
+            yield Scenario(dd_, _validated=True)
 
-    def _record(self, h: str, combo: Combo, values: dict[str, Any], scs: Sequence[Scenario],
-                sums: Sequence[Mapping[str, Any]]) -> Record:
-        per_term: list[list[float]] = [[] for _ in self.terms]
-        n_failed = 0
-        message = None
-        for sc, s in zip(scs, sums, strict=True):
-            if s.get("status") == "failed":
-                n_failed += 1
-                message = message or str(s.get("message"))
-                continue
-            for j, t in enumerate(self.terms):
-                env: dict[str, float] = {}
-                try:
-                    for name in t.metrics:
-                        env[name] = _metric(s, name)
-                except KeyError as e:
-                    n_failed += 1
-                    message = message or f"the summary has no numeric field {e.args[0]}"
-                    break
-                d = sc._d
-                for name in t.keys:
-                    v = keypath.get(d, name)
-                    env[name] = float(v) if isinstance(v, (int, float)) else math.nan
-                per_term[j].append(t.expr.evaluate(env))
+    def _add(self, acc: _Runs, sc: Scenario, s: Mapping[str, Any]) -> None:
+        """Reduce one run of a candidate to the values of its terms (the scenario and the
+        summary are then dropped)."""
+        acc.n += 1
+        if s.get("status") == "failed":
+            acc.n_failed += 1
+            acc.message = acc.message or str(s.get("message"))
+            return
+        for j, t in enumerate(self.terms):
+            env: dict[str, float] = {}
+            try:
+                for name in t.metrics:
+                    env[name] = _metric(s, name)
+            except KeyError as e:
+                acc.n_failed += 1
+                acc.message = acc.message or f"the summary has no numeric field {e.args[0]}"
+                break
+            d = sc._d
+            for name in t.keys:
+                v = keypath.get(d, name)
+                env[name] = float(v) if isinstance(v, (int, float)) else math.nan
+            acc.per_term[j].append(t.expr.evaluate(env))
+
+    def _record(self, h: str, combo: Combo, values: dict[str, Any], acc: _Runs) -> Record:
+        per_term, n_failed = acc.per_term, acc.n_failed
         n_obj = len(self.spec.objectives)
         if n_failed:
             nan = [math.nan] * len(self.terms)
             return Record(h, combo.index, values, "failed", nan[:n_obj], nan[n_obj:], math.inf, FAILED,
-                          f"{n_failed} of {len(scs)} runs failed: {message}", n_failed)
+                          f"{n_failed} of {acc.n} runs failed: {acc.message}", n_failed)
         red = [self.spec.robust.reduce(v) if self.spec.robust is not None else v[0] for v in per_term]
         objs, cons = red[:n_obj], red[n_obj:]
         viol = sum(c.violation(v) for c, v in zip(self.spec.constraints, cons, strict=True))
@@ -515,6 +533,44 @@ class _Evaluator:
         if viol > 0:
             return Record(h, combo.index, values, "infeasible", objs, cons, viol, INFEASIBLE * (1.0 + min(viol, 1e3)))
         return Record(h, combo.index, values, "ok", objs, cons, 0.0, objs[0])
+
+    def _run(self, combo: Combo, todo: Mapping[str, dict[str, Any]]) -> tuple[list[Record], int]:
+        """Simulate the candidates ``todo`` (hash -> values): their scenarios (one each, or
+        ``robust.n`` each) go to the runner in chunks of at most :data:`MAX_BATCH_RUNS`; each
+        chunk is reduced to numbers before the next one is made, and a candidate whose runs are
+        all in becomes its record, so that a batch of popsize x robust.n runs holds at most a
+        chunk of scenarios and summaries (B15). The chunks keep the order of the whole batch:
+        the records are those of one call on every run."""
+        per = 1 if self.draws is None else len(self.draws)
+        accs: dict[str, _Runs] = {}
+        done: dict[str, Record] = {}
+        chunk: list[tuple[str, Scenario]] = []
+        runs = 0
+
+        def flush() -> None:
+            nonlocal runs
+            try:
+                sums = self.runner.run([sc for _, sc in chunk])
+            except _Stopped:  # the batch is abandoned: the ledger keeps every finished one
+                raise DesignInterrupted(self.ledger.path, len(self.ledger)) from None
+            for (h, sc), s in zip(chunk, sums, strict=True):
+                acc = accs[h]
+                self._add(acc, sc, s)
+                if acc.n == per:
+                    done[h] = self._record(h, combo, todo[h], acc)
+                    del accs[h]
+            runs += len(chunk)
+            chunk.clear()
+
+        for h, v in todo.items():
+            accs[h] = _Runs([[] for _ in self.terms])
+            for sc in self._scenarios(combo, v):
+                chunk.append((h, sc))
+                if len(chunk) >= MAX_BATCH_RUNS:
+                    flush()
+        if chunk:
+            flush()
+        return [done[h] for h in todo], runs
 
     def evaluate(self, combo: Combo, points: Sequence[Sequence[float]] | None = None,
                  values_list: Sequence[dict[str, Any]] | None = None, count: bool = True) -> list[Record]:
@@ -535,21 +591,12 @@ class _Evaluator:
             if h not in known and h not in todo:
                 todo[h] = v
         if todo:
-            groups = [(h, v, self._scenarios(combo, v)) for h, v in todo.items()]
-            flat = [s for _, _, scs in groups for s in scs]
             t0 = time.perf_counter()
-            try:
-                sums = self.runner.run(flat)
-            except _Stopped:  # the batch is abandoned: the ledger keeps every finished one
-                raise DesignInterrupted(self.ledger.path, len(self.ledger)) from None
+            new, runs = self._run(combo, todo)
             self.sim_wall += time.perf_counter() - t0
-            new, i = [], 0
-            for h, v, scs in groups:
-                new.append(self._record(h, combo, v, scs, sums[i : i + len(scs)]))
-                i += len(scs)
             self.ledger.put(new)
             self.simulated += len(new)
-            self.runs += len(flat)
+            self.runs += runs
             known.update({r.hash: r for r in new})
         out = [known[h] for h in hashes]
         if count:
