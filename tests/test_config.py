@@ -283,7 +283,7 @@ def test_non_finite_values_from_toml_are_refused(tmp_path):
 
 
 def test_a_table_of_the_wrong_type_and_broken_files(tmp_path):
-    with pytest.raises(dd.ConfigError, match=r"^spacecraft: 5 is a integer, expected a table"):
+    with pytest.raises(dd.ConfigError, match=r"^spacecraft: 5 is an integer, expected a table"):
         dd.Scenario.from_dict({"spacecraft": 5})
     p = tmp_path / "broken.toml"
     p.write_text("[spacecraft\nmass_kg = 1\n")
@@ -535,7 +535,7 @@ def test_an_explicit_carrier_does_not_warn(tmp_path: Path, table: str) -> None:
 
 @pytest.mark.parametrize(
     ("value", "problem"),
-    [('"papr"', "'papr' is not a known choice (did you mean 'paper'?)"), ("1", "1 is a integer, expected a string"),
+    [('"papr"', "'papr' is not a known choice (did you mean 'paper'?)"), ("1", "1 is an integer, expected a string"),
      ('"file.toml"', "'file.toml' is not a known choice")],
 )  # fmt: skip
 def test_a_bad_carrier_choice_is_refused(value: str, problem: str) -> None:

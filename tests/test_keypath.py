@@ -176,7 +176,7 @@ def test_set_assignments():
         [0, 0.1, 0],
     )
     assert keypath.parse_assignment("a.b=1e-3") == ("a.b", 1e-3)
-    with pytest.raises(dd.ConfigError, match=r"^--set 'simulation.method': expected KEY.PATH=VALUE$"):
+    with pytest.raises(dd.ConfigError, match=r"^--set 'simulation.method': has no '=' and no value; allowed: KEY.PATH=VALUE, e.g. "):
         keypath.parse_assignment("simulation.method")
 
 

@@ -7,10 +7,11 @@ from __future__ import annotations
 
 import json
 import numbers
+import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-__all__ = ["fmt_num", "fmt_value", "is_number", "nesting_depth", "short_repr", "suggest", "type_name"]
+__all__ = ["a_type", "fmt_num", "fmt_value", "is_bool", "is_number", "nesting_depth", "one_line", "short_repr", "suggest", "type_name"]
 
 
 def nesting_depth(data: Any, limit: int) -> int:
@@ -44,37 +45,61 @@ def suggest(name: str, candidates: Sequence[str]) -> str:
 
 def type_name(v: Any) -> str:
     """The TOML name of a value's type, for messages: boolean, string, table, array, integer,
-    float (null for None; otherwise the Python type name)."""
-    if isinstance(v, bool):
+    float (numpy's scalars and arrays too; null for None; otherwise the Python type name)."""
+    if is_bool(v):
         return "boolean"
     if isinstance(v, str):
         return "string"
     if isinstance(v, Mapping):
         return "table"
-    if isinstance(v, (list, tuple)):
+    if isinstance(v, (list, tuple)) or type(v).__name__ == "ndarray":
         return "array"
     if v is None:
         return "null"
-    if isinstance(v, int):
+    if isinstance(v, numbers.Integral):
         return "integer"
-    if isinstance(v, float):
+    if isinstance(v, numbers.Real):
         return "float"
     return type(v).__name__
 
 
+def a_type(v: Any) -> str:
+    """The type of a value with its article, for "<value> is ..." messages: "an integer",
+    "an array", "a boolean", "a string", "a table", "a float", "null"."""
+    name = type_name(v)
+    if name == "null":
+        return name
+    return ("an " if name[:1].lower() in "aeiou" else "a ") + name
+
+
+def is_bool(v: Any) -> bool:
+    """A boolean, Python's or numpy's (``np.bool_``, named ``bool`` from numpy 2)."""
+    return isinstance(v, bool) or (type(v).__module__ == "numpy" and type(v).__name__ in ("bool", "bool_"))
+
+
 def is_number(v: Any) -> bool:
     """A real number that is not a boolean (Python's or numpy's)."""
-    if isinstance(v, bool) or type(v).__name__ == "bool_":
+    if is_bool(v):
         return False
     return isinstance(v, numbers.Real)
+
+
+#: A line break (``str.splitlines`` breaks there) with the blanks around it.
+_BREAK = re.compile(r"[ \t]*[\n\r\v\f\x1c\x1d\x1e\x85\u2028\u2029]+\s*")
+
+
+def one_line(text: Any) -> str:
+    """``text`` on one line: each line break, with the blanks around it, becomes one blank, and
+    the ends are stripped. Blanks inside a line are kept as they are, so that a value's repr in
+    a message stays intact (``'   '`` is not shown as ``' '``, B21)."""
+    return _BREAK.sub(" ", str(text)).strip()
 
 
 def short_repr(value: Any, limit: int = 120) -> str:
     """``repr`` on one line, cut to ``limit`` characters (numpy scalars shown as Python's)."""
     if type(value).__module__ == "numpy" and hasattr(value, "tolist"):
         value = value.tolist()  # 1.0, not np.float64(1.0)
-    text = repr(value)
-    text = " ".join(text.split())  # one line, always
+    text = one_line(repr(value))  # one line, always (a numpy array's repr has line breaks)
     if len(text) > limit:
         text = text[: limit - 3] + "..."
     return text

@@ -21,7 +21,7 @@ import numpy as np
 
 from . import _core
 from ._version import __version__
-from .config import DEFAULT_MAX_ROWS, ConfigError, Scenario
+from .config import DEFAULT_MAX_ROWS, ConfigError, Scenario, check_int_arg, check_max_rows
 from .errors import DeploydynWarning
 from .results import COLUMNS, Result
 
@@ -135,6 +135,7 @@ def simulate(
     is not an exception: the result has ``status == "failed"``, the reason in ``message`` and
     the rows computed up to the failure.
     """
+    max_rows = check_max_rows(max_rows)
     sc = as_scenario(scenario)
     over = {
         f"simulation.{k}": v
@@ -146,7 +147,7 @@ def simulate(
     }  # fmt: skip
     if over:
         sc = sc.with_changes(over)
-    raw = _core.simulate(sc.to_json(), int(max_rows), bool(massprops), progress)  # ConfigError / KeyboardInterrupt
+    raw = _core.simulate(sc.to_json(), max_rows, bool(massprops), progress)  # ConfigError / KeyboardInterrupt
     res = _result(raw, sc)
     if warn:
         for w in res.summary.get("warnings") or []:
@@ -172,9 +173,9 @@ def simulate_batch(
     (``full=True``). A run that fails, or a scenario that is invalid, gives an entry with
     ``status == "failed"`` and the error in ``message``; nothing is raised for it.
     """
-    threads = 0 if threads is None else int(threads)  # 0: the core uses every core
-    if threads < 0:
-        raise ValueError(f"threads: {threads!r} must be >= 0 (0 or None: all cores)")
+    # 0: the core uses every core
+    threads = 0 if threads is None else check_int_arg("threads", threads, 0, None, "an integer >= 0 (0 or None: all cores)")
+    max_rows = check_max_rows(max_rows)
     cpus = os.cpu_count() or 1
     if threads > cpus:
         warnings.warn(
@@ -194,7 +195,7 @@ def simulate_batch(
             continue
         prepared.append((sc, len(specs), None))
         specs.append(sc.to_json())
-    raws = _core.simulate_batch(specs, threads, bool(full), int(max_rows)) if specs else []
+    raws = _core.simulate_batch(specs, threads, bool(full), max_rows) if specs else []
     out: list[Any] = []
     for i, (sc, j, err) in enumerate(prepared):
         if j is None:

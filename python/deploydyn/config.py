@@ -25,16 +25,17 @@ import json
 import math
 import os
 import tomllib
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from . import keypath
+from ._util import a_type as _a_type
 from ._util import fmt_num as _fmt_num
+from ._util import is_bool as _is_bool
 from ._util import is_number as _is_number
 from ._util import nesting_depth as _nesting_depth
 from ._util import suggest as _suggest
-from ._util import type_name as _type_name
 from .errors import ConfigError
 from .keypath import parse_set_value  # noqa: F401 - re-exported (deploydyn.config.parse_set_value)
 
@@ -46,6 +47,8 @@ __all__ = [
     "Scenario",
     "DEFAULT_MAX_ROWS",
     "SCHEMA",
+    "check_int_arg",
+    "check_max_rows",
     "TABLES",
     "file_sha256",
     "fingerprint_change",
@@ -64,6 +67,30 @@ MAX_DEPTH = 32
 
 #: Default limit on the number of output rows of one run (``--max-rows`` / ``max_rows=``).
 DEFAULT_MAX_ROWS: int = int(_core.DEFAULT_MAX_ROWS)
+#: The largest row limit the core takes (an unsigned 64-bit count).
+MAX_MAX_ROWS = 2**64 - 1
+
+
+def check_int_arg(name: str, value: Any, lo: int, hi: int | None, allowed: str) -> int:
+    """An integer argument of the API or the CLI (``max_rows``, ``threads``): a Python or numpy
+    integer, not a boolean, a float or a string, within ``lo..hi``; otherwise a one-line
+    :class:`ConfigError` naming the argument, the value and what is allowed (B21: ``max_rows=-1``
+    and ``10**30`` were a bare OverflowError of the binding, ``"5"``, ``2.5`` and ``True`` were
+    taken as 5, 2 and 1)."""
+    import numbers
+
+    if _is_bool(value) or not isinstance(value, numbers.Integral):
+        raise ConfigError(name, value, f"is {_a_type(value)}, expected an integer", allowed)
+    v = int(value)
+    if v < lo or (hi is not None and v > hi):
+        what = f"is less than {lo}" if v < lo else f"is more than {hi}"
+        raise ConfigError(name, value, what, allowed)
+    return v
+
+
+def check_max_rows(value: Any, name: str = "max_rows") -> int:
+    """The row limit of a run (``max_rows=`` / ``--max-rows``) as an int in 1..2**64-1."""
+    return check_int_arg(name, value, 1, MAX_MAX_ROWS, f"an integer from 1 to {MAX_MAX_ROWS} (default {DEFAULT_MAX_ROWS})")
 
 
 # --------------------------------------------------------------------------------------------
@@ -179,7 +206,7 @@ def _as_list(v: Any) -> list | None:
 def _check_float(path: str, v: Any, spec: Key) -> float:
     allowed = spec.allowed()
     if not _is_number(v):
-        raise ConfigError(path, v, f"is a {_type_name(v)}, expected a number", allowed)
+        raise ConfigError(path, v, f"is {_a_type(v)}, expected a number", allowed)
     try:
         f = float(v)
     except OverflowError:
@@ -192,7 +219,7 @@ def _check_float(path: str, v: Any, spec: Key) -> float:
 def _check_vec(path: str, v: Any, allowed: str, n: int = 3) -> list[float]:
     items = _as_list(v)
     if items is None or isinstance(v, str):
-        raise ConfigError(path, v, f"is a {_type_name(v)}, expected an array of {n} numbers", allowed)
+        raise ConfigError(path, v, f"is {_a_type(v)}, expected an array of {n} numbers", allowed)
     if n >= 0 and len(items) != n:
         raise ConfigError(
             path, v, f"is an array of {len(items)} values, expected an array of {n} numbers", allowed
@@ -210,7 +237,7 @@ def _check_inertia(path: str, v: Any, spec: Key) -> list[float] | list[list[floa
     items = _as_list(v)
     if items is None or isinstance(v, str):
         raise ConfigError(
-            path, v, f"is a {_type_name(v)}, expected an array of 3 numbers or a 3x3 nested list", allowed
+            path, v, f"is {_a_type(v)}, expected an array of 3 numbers or a 3x3 nested list", allowed
         )
     if len(items) == 3 and all(_as_list(r) is not None and not isinstance(r, str) for r in items):
         return [_check_vec(f"{path}[{i}]", r, allowed) for i, r in enumerate(items)]
@@ -232,12 +259,12 @@ def _check_value(path: str, v: Any, spec: Key) -> Any:
     if k == "inertia":
         return _check_inertia(path, v, spec)
     if k == "bool":
-        if not isinstance(v, bool):
-            raise ConfigError(path, v, f"is a {_type_name(v)}, expected a boolean", "true | false")
-        return v
+        if not _is_bool(v):
+            raise ConfigError(path, v, f"is {_a_type(v)}, expected a boolean", "true | false")
+        return bool(v)  # numpy's np.bool_ too
     if k == "enum":
         if not isinstance(v, str):
-            raise ConfigError(path, v, f"is a {_type_name(v)}, expected a string", spec.allowed())
+            raise ConfigError(path, v, f"is {_a_type(v)}, expected a string", spec.allowed())
         if v not in spec.choices:
             hint = _suggest(v.lower(), spec.choices)
             raise ConfigError(path, v, f"is not a known choice{hint}", spec.allowed())
@@ -246,7 +273,7 @@ def _check_value(path: str, v: Any, spec: Key) -> Any:
         if isinstance(v, (_dt.datetime, _dt.date)):
             return v.isoformat()
     if not isinstance(v, str):
-        raise ConfigError(path, v, f"is a {_type_name(v)}, expected a string", spec.allowed())
+        raise ConfigError(path, v, f"is {_a_type(v)}, expected a string", spec.allowed())
     return v
 
 
@@ -397,7 +424,7 @@ def _take_carrier_choice(user: Any) -> tuple[Any, bool]:
     v = sc[CARRIER_FROM_KEY]
     path = f"spacecraft.{CARRIER_FROM_KEY}"
     if not isinstance(v, str):
-        raise ConfigError(path, v, f"is a {_type_name(v)}, expected a string", _carrier_from_allowed())
+        raise ConfigError(path, v, f"is {_a_type(v)}, expected a string", _carrier_from_allowed())
     if v not in CARRIER_FROM_CHOICES:
         raise ConfigError(path, v, f"is not a known choice{_suggest(v.lower(), CARRIER_FROM_CHOICES)}", _carrier_from_allowed())
     out = dict(user)
@@ -434,7 +461,7 @@ def carrier_warning(left_out: Sequence[str], resolved: Mapping[str, Any], *, tab
 # --------------------------------------------------------------------------------------------
 def _resolve_table(table: str, given: Any, defaults: Mapping[str, Any]) -> dict[str, Any]:
     if not isinstance(given, Mapping):
-        raise ConfigError(table, given, f"is a {_type_name(given)}, expected a table", "a table of keys")
+        raise ConfigError(table, given, f"is {_a_type(given)}, expected a table", "a table of keys")
     keys = list(SCHEMA[table])
     for k in given:
         if not isinstance(k, str) or k not in keys:
@@ -465,7 +492,7 @@ def _anchor(v: Any, spec: Key, base_dir: str | None) -> Any:
 def _resolve_body(i: int, b: Any, base_dir: str | None) -> dict[str, Any]:
     where = f"bodies[{i}]"
     if not isinstance(b, Mapping):
-        raise ConfigError(where, b, f"is a {_type_name(b)}, expected a table", "a [[bodies]] table")
+        raise ConfigError(where, b, f"is {_a_type(b)}, expected a table", "a [[bodies]] table")
     name = b.get("name")
     if not isinstance(name, str):
         raise ConfigError(f"{where}.name", name, "is required: a name of letters, digits and _", BODY_SCHEMA["name"].allowed())
@@ -501,7 +528,7 @@ def _resolve_body(i: int, b: Any, base_dir: str | None) -> dict[str, Any]:
         if law is None:
             raise ConfigError(f"{prefix}.law", message=f"{prefix}.law: is required for a {kind} body (a [bodies.law] table)")
         if not isinstance(law, Mapping):
-            raise ConfigError(f"{prefix}.law", law, f"is a {_type_name(law)}, expected a table", "a [bodies.law] table")
+            raise ConfigError(f"{prefix}.law", law, f"is {_a_type(law)}, expected a table", "a [bodies.law] table")
         lo: dict[str, Any] = {}
         for k in law:
             if not isinstance(k, str) or k not in law_keys:
@@ -525,13 +552,42 @@ def _resolve(user: Any, base_dir: str | None = None) -> tuple[dict[str, Any], li
     the core's warnings (``spacecraft.from`` is accepted and dropped: the core has no such key)."""
     user, _ = _take_carrier_choice(user)
     out = _resolve_only(user, base_dir)
+    _check_encodable(out)
     warnings = _core.validate(json.dumps(out, allow_nan=False), DEFAULT_MAX_ROWS * 1000)
     return out, list(warnings)
 
 
+def _check_encodable(out: Mapping[str, Any]) -> None:
+    """Every string of the resolved scenario is valid Unicode: a lone surrogate (what Python makes
+    of a file name that is not UTF-8, ``os.fsdecode``) is refused in one line naming the key (B21:
+    the core's JSON parser said ``(as given) lone leading surrogate in hex escape at line 1 ...``)."""
+    stack: list[tuple[str, Any]] = list(reversed(list(out.items())))  # popped in the scenario's order
+    while stack:
+        where, v = stack.pop()
+        if isinstance(v, str):
+            try:
+                v.encode("utf-8")
+            except UnicodeEncodeError as e:
+                file = where.endswith("file")
+                raise ConfigError(
+                    where, v, f"holds the lone surrogate {v[e.start]!r} at character {e.start} "
+                    f"({'a file name that is not UTF-8' if file else 'text that is not UTF-8'}), which cannot be encoded",
+                    "a path whose name is valid Unicode (rename the file)" if file else "valid Unicode text",
+                ) from None
+        elif isinstance(v, Mapping):
+            stack.extend(reversed([(f"{where}.{k}", x) for k, x in v.items()]))
+        elif isinstance(v, list):
+            items = []
+            for i, x in enumerate(v):
+                name = x.get("name") if where == "bodies" and isinstance(x, Mapping) else None
+                ok = isinstance(name, str) and name.isascii() and keypath.try_parse(f"bodies.{name}") is not None
+                items.append((f"bodies.{name}" if ok else f"{where}[{i}]", x))
+            stack.extend(reversed(items))
+
+
 def _resolve_only(user: Any, base_dir: str | None = None) -> dict[str, Any]:
     if not isinstance(user, Mapping):
-        raise ConfigError("scenario", user, f"is a {_type_name(user)}, expected a table", "a table of tables")
+        raise ConfigError("scenario", user, f"is {_a_type(user)}, expected a table", "a table of tables")
     paper = _paper_dict()
     tables = [*SCHEMA, "bodies"]
     for t in user:
@@ -552,7 +608,7 @@ def _resolve_only(user: Any, base_dir: str | None = None) -> dict[str, Any]:
     if bodies is not None:
         items = _as_list(bodies)
         if items is None or isinstance(bodies, (str, Mapping)):
-            raise ConfigError("bodies", bodies, f"is a {_type_name(bodies)}, expected an array of tables", "[[bodies]] tables")
+            raise ConfigError("bodies", bodies, f"is {_a_type(bodies)}, expected an array of tables", "[[bodies]] tables")
         out["bodies"] = [_resolve_body(i, b, base_dir) for i, b in enumerate(items)]
     else:
         out["bodies"] = []
@@ -628,6 +684,20 @@ class Scenario:
         note = carrier_warning([k for k in self._carrier if k], self._d, table=table)
         return [note] if note else []
 
+    def input_warnings_after(self, keys: Iterable[str]) -> list[str]:
+        """:attr:`input_warnings` once ``keys`` are given elsewhere (varied by a sweep, free or
+        dispersed in a design): a carrier key among them is chosen, not left out."""
+        left = _carrier_after(self._carrier, dict.fromkeys(keys))
+        table = not (left and left[0] == "")
+        note = carrier_warning([k for k in left if k], self._d, table=table)
+        return [note] if note else []
+
+    def base_warnings(self, label: str, keys: Iterable[str]) -> list[str]:
+        """The warnings of a sweep's or a design's base file ``label`` (``base = "label": ...``),
+        which ``run_sweep`` and ``design`` print once on stderr when every input is checked:
+        :meth:`input_warnings_after` the ``keys`` the sweep varies or the design frees or disperses."""
+        return [f"base = {json.dumps(label)}: {w}" for w in self.input_warnings_after(keys)]
+
     def _with_carrier(self, left_out: Sequence[str]) -> Scenario:
         self._carrier = tuple(left_out)
         return self
@@ -674,11 +744,12 @@ class Scenario:
         except RecursionError:
             data = None
         except FileNotFoundError:
-            raise ConfigError(p, message=f"{p}: scenario file not found") from None
+            raise ConfigError(p, message=f"{p}: scenario file not found; allowed: a path to a scenario TOML file") from None
         except IsADirectoryError:
-            raise ConfigError(p, message=f"{p}: is a directory, expected a scenario TOML file") from None
+            raise ConfigError(p, message=f"{p}: is a directory; allowed: a path to a scenario TOML file") from None
         except OSError as e:
-            raise ConfigError(p, message=f"{p}: cannot read ({e.strerror or e})") from None
+            raise ConfigError(p, message=f"{p}: cannot read ({e.strerror or e}); allowed: a readable scenario TOML "
+                              "file") from None
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
             hint = _toml_hint(raw.decode("utf-8", "replace"), e)
             raise ConfigError(p, message=f"{p}: invalid TOML ({e}){hint}; allowed: a scenario TOML file") from None
@@ -773,7 +844,13 @@ class Scenario:
         items = dict(changes or {})
         items.update(kw)
         for path, value in items.items():
-            keypath.assign(d, path, value)
+            try:
+                keypath.assign(d, path, value)
+            except ConfigError as e:
+                hint = _shorthand_hint(d, path)
+                if hint is None:
+                    raise
+                raise ConfigError(e.key, message=hint) from None
         if "antenna" in items and items["antenna"] is None and "deployment" not in items:
             d["deployment"] = None  # the ring's timing goes with the ring
         out = Scenario.from_dict(d, base_dir=None if base_dir is None else os.fspath(base_dir))
@@ -784,8 +861,9 @@ class Scenario:
 
         The RK4 step limit and every other rule were checked when the scenario was made; only a
         row limit below the one it was checked with needs the core again (for its message)."""
-        if self.n_rows > int(max_rows):
-            _core.validate(self.to_json(), int(max_rows))
+        max_rows = check_max_rows(max_rows)
+        if self.n_rows > max_rows:
+            _core.validate(self.to_json(), max_rows)
 
     @property
     def n_rows(self) -> int:
@@ -829,10 +907,46 @@ class Scenario:
         # a copy: pickling must not hand out the internal (immutable) dict
         return {"d": copy.deepcopy(self._d), "carrier": list(self._carrier)}
 
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        self._d = state["d"]
-        self._warnings = None
-        self._carrier = tuple(state.get("carrier") or ())
+    def __setstate__(self, state: Any) -> None:
+        """Unpickle: the state is validated as the constructor validates a dict (B21: any state
+        was taken, and the run failed later with ``(as given) missing field ...``). A table
+        body's file must be readable where it is unpickled, as for running it."""
+        d = state.get("d") if isinstance(state, Mapping) else None
+        carrier = state.get("carrier", ()) if isinstance(state, Mapping) else None
+        if (not isinstance(d, Mapping) or not isinstance(carrier, (list, tuple))
+                or not all(k == "" or k in CARRIER_KEYS for k in carrier)):
+            raise ConfigError(
+                "scenario", state, "is not the state of a pickled Scenario",
+                "{'d': a scenario table, 'carrier': [spacecraft] keys left out}, as Scenario.__getstate__ gives it",
+            )
+        self._d, self._warnings = _resolve(dict(d))
+        self._carrier = tuple(carrier)
+
+    def __copy__(self) -> Scenario:  # immutable: a copy is the scenario itself (not validated again)
+        return self
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> Scenario:
+        return self
+
+
+def _shorthand_hint(d: Mapping[str, Any], path: Any) -> str | None:
+    """The message for a ``bodies.antenna.…`` change of a scenario whose ring is the ``[antenna]``
+    shorthand (B21: it said ``bodies: [] is not a table``): the shorthand's keys are
+    ``antenna.*`` and ``deployment.*``; None when that is not the case."""
+    kp = keypath.try_parse(str(path))
+    if kp is None or len(kp.segments) < 2 or [s.name for s in kp.segments[:2]] != ["bodies", "antenna"]:
+        return None
+    if d.get("antenna") is None or any(b.get("name") == "antenna" for b in d.get("bodies") or [] if isinstance(b, Mapping)):
+        return None
+    rest = [s.name for s in kp.segments[2:]]
+    same = None
+    if len(rest) == 2 and rest[0] == "law" and rest[1] in SCHEMA["deployment"]:
+        same = f"deployment.{rest[1]}"
+    elif len(rest) == 1 and rest[0] in SCHEMA["antenna"]:
+        same = f"antenna.{rest[0]}"
+    keys = "the shorthand's keys are antenna.* for the ring and deployment.* for its programme"
+    return (f"{kp.text}: the scenario's ring is the [antenna] shorthand, not a [[bodies]] entry named 'antenna'; "
+            f"allowed: {f'{same} ({keys})' if same else keys}")
 
 
 def _carrier_after(left_out: tuple[str, ...], changes: Mapping[str, Any]) -> tuple[str, ...]:

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ._extras import MissingExtraError
-from ._util import short_repr
+from ._util import one_line, short_repr
 
 __all__ = ["ConfigError", "DeploydynWarning", "MissingExtraError", "SimulationError", "SweepError", "SweepInterrupted", "SweepRuntimeError"]
 
@@ -50,7 +50,7 @@ class ConfigError(ValueError):
             message = " ".join(parts)
             if allowed:
                 message += f"; allowed: {allowed}"
-        self.message = " ".join(str(message).split())
+        self.message = one_line(message)
         super().__init__(self.message)
 
     @classmethod
@@ -66,7 +66,7 @@ class ConfigError(ValueError):
     @classmethod
     def from_message(cls, message: str) -> ConfigError:
         """Wrap a ``"key.path: ..."`` message (e.g. a ``ValueError`` from the Rust core)."""
-        text = " ".join(str(message).split())
+        text = one_line(message)
         m = re.match(r"^([A-Za-z_][\w.\[\]]*):\s", text)
         key = m.group(1) if m else "scenario"
         return cls(key, message=text)
@@ -97,7 +97,7 @@ class SweepRuntimeError(RuntimeError):
     deploydyn, chunks lost). The CLI exits with code 1."""
 
     def __init__(self, message: str) -> None:
-        super().__init__(" ".join(str(message).split()))
+        super().__init__(one_line(message))
 
 
 class SweepInterrupted(Exception):

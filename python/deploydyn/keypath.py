@@ -250,6 +250,11 @@ def assign(d: dict[str, Any], path: str | KeyPath, value: Any) -> None:
                 container[j] = copy.deepcopy(value)
                 return
             child = container[j]
+        elif isinstance(container, list) and not container:  # an array of tables with no element yet
+            raise ConfigError(
+                here, message=f"{kp.text}: {where} has no element named {seg.name!r} (it is empty); allowed: the "
+                f"name of an element of {where}",
+            )
         else:
             raise ConfigError(where, container, "is not a table", "a table of keys")
         for depth, i in enumerate(seg.index):
@@ -327,6 +332,7 @@ def _nesting(text: str) -> int:
 def parse_assignment(item: str) -> tuple[str, Any]:
     """``"KEY.PATH=VALUE"`` -> ``(key path, parsed value)`` (the path is checked when applied)."""
     if "=" not in item:
-        raise ConfigError(item, message=f"--set {item!r}: expected KEY.PATH=VALUE")
+        raise ConfigError(item, message=f"--set {item!r}: has no '=' and no value; allowed: KEY.PATH=VALUE, e.g. "
+                          "--set simulation.t_end_s=600")
     key, _, raw = item.partition("=")
     return key.strip(), parse_set_value(raw.strip())

@@ -146,13 +146,16 @@ BAD_RUNS = [
     (["--set", "deployment.ramp_s=200"], ["deployment.ramp_s", "200", "150"]),
     (["--set", "initial.krylov_angles_deg=[0, 0]"], ["initial.krylov_angles_deg", "[0, 0]", "3 numbers"]),
     (["--set", "spacecraft.mass_kg=nan"], ["spacecraft.mass_kg", "nan", "finite"]),
-    (["--set", "spacecraft.mass_kg=true"], ["spacecraft.mass_kg", "True", "expected a number"]),
-    (["--set", "simulation.method"], ["KEY.PATH=VALUE"]),
+    (["--set", "spacecraft.mass_kg=true"], ["spacecraft.mass_kg: True is a boolean, expected a number"]),
+    (["--set", "spacecraft.name=5"], ["spacecraft.name: 5 is an integer, expected a string; allowed:"]),  # B21
+    (["--set", "simulation.method=[1]"], ["simulation.method: [1] is an array, expected a string; allowed:"]),
+    (["--set", 'spacecraft.name="   "'], ["spacecraft.name: '   ' is empty"]),  # B21: the value's blanks kept
+    (["--set", "simulation.method"], ["--set 'simulation.method': has no '='", "; allowed: KEY.PATH=VALUE"]),
     (["--set", "simulation.output_step_s=1e-5", "--set", "simulation.step_s=1e-5"], ["30000001", "10000000"]),
     (["--max-rows", "100"], ["3001 output rows", "100"]),
     (["--max-rows", "0"], ["--max-rows"]),
     (["--bogus"], ["unrecognized arguments"]),
-    (["missing.toml"], ["missing.toml", "not found"]),
+    (["missing.toml"], ["missing.toml: scenario file not found; allowed: a path to a scenario TOML file"]),
 ]
 
 

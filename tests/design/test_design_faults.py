@@ -34,6 +34,8 @@ ROOT = Path(__file__).resolve().parents[2]
 EX = ROOT / "examples"
 
 HINGE = """\
+[spacecraft]
+from = "paper"
 [[bodies]]
 name = "panel"
 kind = "hinge"

@@ -144,6 +144,32 @@ def test_errors_are_one_line_exit_2(tmp_path: Path) -> None:
     assert code == 2 and "is a sobol sweep, not sampled for it" in err and 'mode = "saltelli"' in err
 
 
+def test_a_non_finite_metric_names_its_runs(tmp_path: Path) -> None:
+    """B21 of the 0.2 robustness report: an inf metric said "has non-finite values; allowed: a
+    metric that varies over the plan". It now names the runs and what is allowed."""
+    def f(a: float, b: float, c: float) -> float:
+        return math.inf if a > 2.5 else (-math.inf if a < -2.9 else ishigami(a, b, c))
+
+    out = fake_sweep(tmp_path, ISHIGAMI.replace("n = 1024", "n = 8"), f)
+    con = sqlite3.connect(out / "sweep.sqlite")
+    bad = [(int(r), float(v)) for r, v in con.execute(
+        'SELECT run_id, final_roll_deg FROM runs WHERE abs(final_roll_deg) > 1e308 ORDER BY run_id')]
+    con.close()
+    assert len(bad) >= 4
+    named = ", ".join(f"run {r}: {v!r}" for r, v in bad[:3]) + ", ..."
+    code, _, err = cli("sweep-sensitivity", str(out), "--method", "sobol", "--metric", "final_roll_deg")
+    assert code == 2 and err.count("\n") == 1, err
+    assert err == (f"deploydyn: error: --metric: 'final_roll_deg' is not finite in {len(bad)} of the 64 runs ({named}); "
+                   "allowed: a metric with a finite value in every run of the plan (the ledger stores none but NULL: "
+                   "rerun the sweep with --restart)\n")
+    # without --metric it is skipped, saying why; a constant metric still says "varies"
+    skipped = dict(analyze_sweep(out, "sobol").skipped)
+    assert skipped["final_roll_deg"] == f"is not finite in {len(bad)} of 64 runs ({named})"
+    with pytest.raises(dd.sweeps.SweepError, match=r"'rhs_evals' is constant over the plan .*; allowed: a metric "
+                       "that varies over the plan$"):
+        analyze_sweep(out, "sobol", ["rhs_evals"])
+
+
 def test_tampered_values_are_refused(tmp_path: Path) -> None:
     out = fake_sweep(tmp_path, ISHIGAMI.replace("n = 1024", "n = 8"), ishigami)
     con = sqlite3.connect(out / "sweep.sqlite")

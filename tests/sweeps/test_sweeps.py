@@ -269,7 +269,7 @@ R0 = '"initial.rate_rel_orbital_rad_s[0]"'
         ),
         (
             'base = 3\n[sampling]\nmode = "random"\nn = 3\n[vary]\n' + R0 + " = { uniform = [0, 1] }\n",
-            ["base: 3 is a integer", '"paper" or a path'],
+            ["base: 3 is an integer", '"paper" or a path'],
         ),
         ("base = \n", ["invalid TOML"]),
     ],

@@ -35,8 +35,10 @@ class Parser(argparse.ArgumentParser):
 
 
 def err(message: str) -> None:
-    """Print the error line ``deploydyn: error: <message>`` (whitespace folded to one line)."""
-    sys.stderr.write("deploydyn: error: " + " ".join(str(message).split()) + "\n")
+    """Print the error line ``deploydyn: error: <message>`` (line breaks folded, :func:`deploydyn._util.one_line`)."""
+    from .._util import one_line
+
+    sys.stderr.write("deploydyn: error: " + one_line(message) + "\n")
     sys.stderr.flush()
 
 

@@ -96,12 +96,10 @@ def _run_engine(sc: Any, max_rows: int, show_progress: bool = False) -> Any:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from ..config import DEFAULT_MAX_ROWS, ConfigError
-    from ..io.results_dir import check_data_format, check_output_dir, summary_json, write_results
+    from ..config import DEFAULT_MAX_ROWS, check_max_rows
+    from ..io.results_dir import DATA_FORMATS, check_data_format, check_output_dir, summary_json, write_results
 
-    max_rows = DEFAULT_MAX_ROWS if args.max_rows is None else args.max_rows
-    if max_rows < 1:
-        raise ConfigError("--max-rows", message=f"--max-rows: {max_rows!r} must be >= 1")
+    max_rows = DEFAULT_MAX_ROWS if args.max_rows is None else check_max_rows(args.max_rows, "--max-rows")
     t0 = time.perf_counter()
     sc = load_scenario(args.scenario, args.sets)
     sc.check_limits(max_rows)
@@ -134,9 +132,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         known = isinstance(t_fail, (int, float)) and math.isfinite(t_fail)
         when = f" at t = {t_fail:g} s" if known and "at t =" not in str(res.message) else ""
         if len(res) == 0:
+            suffix = DATA_FORMATS[args.data_format][0]
+            table = "a header-only timeseries.csv" if suffix == ".csv" else f"a timeseries{suffix} of no rows"
             err(
                 f"the run failed{when}: {res.message}; no row was computed: {target} holds summary.json "
-                "(status failed) and a header-only timeseries.csv, no AEM, figures or report"
+                f"(status failed) and {table}, no AEM, figures or report"
             )
         else:
             err(f"the run failed{when}: {res.message}; the rows computed so far are in {target}")

@@ -42,7 +42,7 @@ import numpy as np
 
 from .. import keypath
 from .._version import __version__
-from ..config import Scenario, fingerprint_change, input_fingerprint
+from ..config import Scenario, check_int_arg, fingerprint_change, input_fingerprint
 from .spec import Combo, DesignSpec
 from .._extras import need
 from .._util import is_number
@@ -915,7 +915,7 @@ def _check_metrics(spec: DesignSpec, summary: Mapping[str, Any] | None) -> None:
 
 
 def _not_a_number(where: str, text: str, name: str, v: Any, allowed: str) -> str:
-    from .._util import short_repr, type_name
+    from .._util import a_type, short_repr
 
     if isinstance(v, (list, tuple)):
         what = f"is a vector of {len(v)} values, not a number"
@@ -923,7 +923,7 @@ def _not_a_number(where: str, text: str, name: str, v: Any, allowed: str) -> str
     elif v is None:
         what = "is null in the baseline's summary (a text field such as message), not a number"
     else:
-        what = f"is a {type_name(v)} ({short_repr(v, 40)}), not a number"
+        what = f"is {a_type(v)} ({short_repr(v, 40)}), not a number"
     return f"{where}: {text!r}: {name!r} {what}; allowed: {allowed}"
 
 
@@ -972,6 +972,8 @@ def design(
     :class:`DesignInterrupted` (the ledger keeps every finished batch).
     """
     t0 = time.perf_counter()
+    if threads is not None:  # a float or a string was taken silently (B21)
+        threads = check_int_arg("threads", threads, 0, None, "an integer >= 0 (0 or None: all cores)")
     if isinstance(spec, DesignSpec):
         sp = spec
     elif isinstance(spec, Mapping):
@@ -1042,6 +1044,11 @@ def _design_locked(sp: DesignSpec, outdir: Path | None, t0: float, *, restart: b
             check_inputs(ledger, sp)  # a new ledger records its inputs
         if ledger.meta_json("baseline_summary") is None:
             ledger.set_meta_json("baseline_summary", s)
+        # every input is checked: the base file's warnings, once on stderr (as `deploydyn run`)
+        dispersed = [d.key for d in sp.robust.vary] if sp.robust is not None else []
+        for w in sp.base.base_warnings(sp.base_label, [f.key for f in sp.free] + dispersed):
+            sys.stderr.write(f"deploydyn: warning: {w}\n")
+        sys.stderr.flush()
         ev = _Evaluator(sp, runner, ledger, stop, lambda: None)
         show = _progress_printer(ev, sp, t0, quiet)
         ev.on_batch = show

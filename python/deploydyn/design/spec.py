@@ -48,7 +48,7 @@ from typing import Any
 import numpy as np
 
 from .. import keypath
-from .._util import is_number, nesting_depth, short_repr, suggest, type_name
+from .._util import a_type, is_number, nesting_depth, short_repr, suggest
 from ..config import BODY_SCHEMA, SCHEMA, Scenario
 from ..sweeps.spec import MAX_DEPTH, _normal_args, _read_capped, _uniform_args
 from .expr import Expr, parse_expr
@@ -365,7 +365,7 @@ def _base(value: Any, base_dir: str) -> tuple[Scenario, str]:
     if value is None or value == "paper":
         return Scenario.paper(), "paper"
     if not isinstance(value, str) or not value.strip():
-        raise _bad("base", value, f"is a {type_name(value)}, expected a string", '"paper" or a scenario TOML path')
+        raise _bad("base", value, f"is {a_type(value)}, expected a string", '"paper" or a scenario TOML path')
     p = value if os.path.isabs(value) else os.path.join(base_dir, value)
     try:
         return Scenario.from_toml(p), value
@@ -410,7 +410,7 @@ def _parse_free(raw_key: Any, spec: Any, base_d: Mapping[str, Any], known: list[
                    "a key of the base scenario, e.g. bodies.antenna.law.duration_s")
     allowed = "{ bounds = [lo, hi] }, { bounds = [lo, hi], n = N } (a vector key) or { choices = [...] }"
     if not isinstance(spec, Mapping):
-        raise _bad(where, spec, f"is a {type_name(spec)}, expected a table", allowed)
+        raise _bad(where, spec, f"is {a_type(spec)}, expected a table", allowed)
     for k in spec:
         if k not in ("bounds", "n", "choices"):
             raise _bad(f"{where}.{k}", spec[k], f"is not a free-key option{suggest(str(k), ['bounds', 'n', 'choices'])}", allowed)
@@ -426,7 +426,7 @@ def _parse_free(raw_key: Any, spec: Any, base_d: Mapping[str, Any], known: list[
                 raise _bad(f"{where}.choices[{i}]", c, f"is not a value of {key}{suggest(str(c), sk.choices)}",
                            " | ".join(json.dumps(x) for x in sk.choices))
             if not (isinstance(c, str) or is_number(c)):
-                raise _bad(f"{where}.choices[{i}]", c, f"is a {type_name(c)}", "strings or numbers")
+                raise _bad(f"{where}.choices[{i}]", c, f"is {a_type(c)}", "strings or numbers")
         if len(set(map(json.dumps, ch))) != len(ch):
             raise _bad(f"{where}.choices", ch, "repeats a value", "distinct values")
         return Free(key, "choice", choices=tuple(ch))
@@ -453,7 +453,9 @@ def _parse_free(raw_key: Any, spec: Any, base_d: Mapping[str, Any], known: list[
     if is_vec:
         raise _bad(where, dict(spec), "is a vector key: give n, the number of entries", "{ bounds = [lo, hi], n = N }")
     if sk is not None and sk.kind not in ("float", "vec3", "vec2", "inertia", "float_list"):
-        raise _bad(where, raw_key, f"is a {sk.kind} key, which cannot have bounds", "choices = [...] for it")
+        what = {"bool": "a boolean", "enum": "a choice", "epoch": "an epoch", "name": "a name", "path": "a path",
+                "str": "a string"}.get(sk.kind, f"a {sk.kind}")
+        raise _bad(where, raw_key, f"is {what} key, which cannot have bounds", "choices = [...] for it")
     if sk is not None and sk.kind in ("vec3", "vec2") and not kp.segments[-1].index:
         raise _bad(where, raw_key, "is a vector: free one component at a time", f'an index, e.g. "{key}[0]"')
     return Free(key, "real", lo, hi)
@@ -502,7 +504,7 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
     base, label = _base(data.get("base"), base_dir)
     sets = data.get("set", {})
     if not isinstance(sets, Mapping):
-        raise _bad("set", sets, f"is a {type_name(sets)}, expected a table", '"key.path" = value entries')
+        raise _bad("set", sets, f"is {a_type(sets)}, expected a table", '"key.path" = value entries')
     if sets:
         try:
             base = base.with_changes(dict(sets), base_dir=base_dir)  # table paths: against this file
@@ -511,7 +513,7 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
 
     obj = data.get("objective")
     if not isinstance(obj, Mapping):
-        raise _bad("objective", obj, "is missing" if obj is None else f"is a {type_name(obj)}", "[objective] with minimize = ...")
+        raise _bad("objective", obj, "is missing" if obj is None else f"is {a_type(obj)}", "[objective] with minimize = ...")
     for k in obj:
         if k not in _OBJ_KEYS:
             raise _bad(f"objective.{k}", obj[k], f"is not an objective key{suggest(str(k), _OBJ_KEYS)}", ", ".join(_OBJ_KEYS))
@@ -530,7 +532,7 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
 
     free_raw = data.get("free")
     if not isinstance(free_raw, Mapping) or not free_raw:
-        raise _bad("free", free_raw, "is missing or empty" if not free_raw else f"is a {type_name(free_raw)}",
+        raise _bad("free", free_raw, "is missing or empty" if not free_raw else f"is {a_type(free_raw)}",
                    '[free] with at least one "key.path" = { bounds = [lo, hi] } entry')
     free: list[Free] = []
     for rk, sp in free_raw.items():
@@ -558,7 +560,7 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
 
     cons_raw = data.get("constraints", {})
     if not isinstance(cons_raw, Mapping):
-        raise _bad("constraints", cons_raw, f"is a {type_name(cons_raw)}, expected a table", '"metric" = { max = v }')
+        raise _bad("constraints", cons_raw, f"is {a_type(cons_raw)}, expected a table", '"metric" = { max = v }')
     constraints = []
     for ck, cv in cons_raw.items():
         w = f"constraints.{_q(ck)}"
@@ -577,7 +579,7 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
 
     opt = data.get("optimizer", {})
     if not isinstance(opt, Mapping):
-        raise _bad("optimizer", opt, f"is a {type_name(opt)}, expected a table", ", ".join(_OPT_KEYS))
+        raise _bad("optimizer", opt, f"is {a_type(opt)}, expected a table", ", ".join(_OPT_KEYS))
     for k in opt:
         if k not in _OPT_KEYS:
             raise _bad(f"optimizer.{k}", opt[k], f"is not an optimizer key{suggest(str(k), _OPT_KEYS)}", ", ".join(_OPT_KEYS))
@@ -620,7 +622,7 @@ def _parse_robust(r: Any, base: Scenario, leafs: list[str], free: Sequence[Free]
     if r is None:
         return None
     if not isinstance(r, Mapping):
-        raise _bad("robust", r, f"is a {type_name(r)}, expected a table", ", ".join(_ROBUST_KEYS))
+        raise _bad("robust", r, f"is {a_type(r)}, expected a table", ", ".join(_ROBUST_KEYS))
     for k in r:
         if k not in _ROBUST_KEYS:
             raise _bad(f"robust.{k}", r[k], f"is not a robust key{suggest(str(k), _ROBUST_KEYS)}", ", ".join(_ROBUST_KEYS))
@@ -656,10 +658,10 @@ def _parse_robust(r: Any, base: Scenario, leafs: list[str], free: Sequence[Free]
                 raise _bad(f"{w}.values", a, "is not a non-empty array", "an array of values")
             for i, v in enumerate(a):  # each value as the key takes it (type, range, choices)
                 if is_number(cur) and not (is_number(v) and math.isfinite(float(v))):
-                    raise _bad(f"{w}.values[{i}]", v, f"is a {type_name(v)}, expected a finite number",
+                    raise _bad(f"{w}.values[{i}]", v, f"is {a_type(v)}, expected a finite number",
                                "finite numbers (a numeric key)")
                 if isinstance(cur, str) and not isinstance(v, str):
-                    raise _bad(f"{w}.values[{i}]", v, f"is a {type_name(v)}, expected a string", "strings (a string key)")
+                    raise _bad(f"{w}.values[{i}]", v, f"is {a_type(v)}, expected a string", "strings (a string key)")
                 try:
                     base.with_changes({str(kp): v})
                 except (ConfigError, OverflowError) as e:

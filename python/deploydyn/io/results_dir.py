@@ -39,6 +39,7 @@ import numpy as np
 
 from .. import keypath
 from .._extras import need
+from .._util import one_line
 from ..config import ConfigError, Scenario, file_sha256, output_rows, table_files
 from ..errors import MissingExtraError
 from ..results import COLUMNS, Result, split_unit, write_csv, write_csv_table
@@ -97,7 +98,7 @@ class ResultsError(ValueError):
     def __init__(self, path: str | os.PathLike[str], problem: str) -> None:
         self.path = os.fspath(path)
         self.problem = problem
-        super().__init__(" ".join(f"{self.path}: {problem}".split()))
+        super().__init__(one_line(f"{self.path}: {problem}"))
 
 
 class OutputExistsError(ValueError):
@@ -106,7 +107,7 @@ class OutputExistsError(ValueError):
 
     def __init__(self, path: str | os.PathLike[str], problem: str) -> None:
         self.path = os.fspath(path)
-        super().__init__(" ".join(f"{self.path}: {problem}".split()))
+        super().__init__(one_line(f"{self.path}: {problem}"))
 
 
 # --------------------------------------------------------------------------------------------

@@ -40,6 +40,8 @@ __all__ = [
 _COLORS = ("#1f77b4", "#d62728", "#2ca02c")
 #: One colour per carried body (scenario order).
 _BODY_COLORS = ("#ff7f0e", "#9467bd", "#17becf", "#e377c2", "#8c564b", "#bcbd22", "#1f77b4", "#d62728")
+#: The most bodies named in the legend of figure 6 (the rest are counted in one entry).
+MAX_LEGEND_BODIES = 12
 _MU_EARTH = 3.986004418e14  # m^3/s^2
 _R_EARTH = 6378137.0  # m
 
@@ -129,9 +131,14 @@ def fig_deployment(result: Result) -> Figure:
     fig, axes = _figure(n_panels, height=2.6 + 1.6 * n_panels if ring else 4.2)
     t = result.t
     ax = axes[0]
+    # a legend of every body does not fit beyond a few dozen (matplotlib then warns that the
+    # constrained layout is not applied, B21): the first ones by name, then how many more
+    named = len(bodies) if len(bodies) <= MAX_LEGEND_BODIES else MAX_LEGEND_BODIES - 1
     for i, b in enumerate(bodies):
         ax.plot(t, result[f"{b['name']}_progress"], color=_BODY_COLORS[i % len(_BODY_COLORS)], linewidth=1.4,
-                label=str(b["name"]))  # fmt: skip
+                label=str(b["name"]) if i < named else "_nolegend_")  # fmt: skip
+    if named < len(bodies):
+        ax.plot([], [], " ", label=f"… and {len(bodies) - named} more bodies")
     ax.set_ylabel("progress [0–1]")
     if bodies:
         ax.legend(loc="best", fontsize=8)

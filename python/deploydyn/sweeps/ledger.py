@@ -51,7 +51,7 @@ from typing import Any
 
 import numpy as np
 
-from .._util import short_repr
+from .._util import one_line, short_repr
 from ..errors import SweepError, SweepRuntimeError
 
 __all__ = [
@@ -176,7 +176,7 @@ class LedgerError(ValueError):
     """A ledger that is missing, foreign, or from another sweep file (one-line message)."""
 
     def __init__(self, message: str) -> None:
-        super().__init__(" ".join(str(message).split()))
+        super().__init__(one_line(message))
 
 
 class LedgerIOError(SweepRuntimeError):
@@ -195,7 +195,7 @@ def ledger_path(directory: str | os.PathLike[str]) -> Path:
 def _fault(e: BaseException) -> str:
     if isinstance(e, OSError):
         return e.strerror or str(e)
-    return " ".join(str(e).split()) or type(e).__name__
+    return one_line(e) or type(e).__name__
 
 
 @contextlib.contextmanager

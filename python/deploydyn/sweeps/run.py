@@ -463,6 +463,9 @@ def _run_locked(
     except BaseException:
         executor.close()
         raise
+    for w in sw.base.base_warnings(sw.base_label, sw.keys):  # once every input is checked (as `deploydyn run`)
+        err_s.write(f"deploydyn: warning: {w}\n")
+    err_s.flush()
     ts_dir = out / TIMESERIES_DIR
     try:
         if sw.timeseries_every_s > 0:

@@ -206,6 +206,13 @@ def analyze_sweep(
                     f"has no value in {nulls} of the {n_runs} runs",
                     "a metric with a value in every run (" + _why_null(m) + ")",
                 )
+            bad = _non_finite(values[m])
+            if bad:
+                raise SweepError(
+                    "--metric", m, f"is not finite in {len(bad)} of the {n_runs} runs ({_runs_named(bad)})",
+                    "a metric with a finite value in every run of the plan (the ledger stores none but NULL: "
+                    "rerun the sweep with --restart)",
+                )
             if m not in chosen:
                 chosen.append(m)
     else:
@@ -214,9 +221,13 @@ def analyze_sweep(
             if m in TIMING_METRICS:
                 skipped.append((m, "is a timing field (the machine's noise, not the runs'); name it with --metric to analyse it"))
                 continue
-            nulls = sum(v is None or not math.isfinite(float(v)) for v in values[m])
+            nulls = sum(v is None for v in values[m])
             if nulls:
                 skipped.append((m, f"no value in {nulls} of {n_runs} runs ({_why_null(m)})"))
+                continue
+            bad = _non_finite(values[m])
+            if bad:
+                skipped.append((m, f"is not finite in {len(bad)} of {n_runs} runs ({_runs_named(bad)})"))
                 continue
             chosen.append(m)
     result_rows: list[dict[str, Any]] = []
@@ -285,6 +296,17 @@ def analyze_sweep(
         m, why = skipped[0]
         raise SweepError("--metric", m, why, "a metric that varies over the plan")
     return SensitivityResult(method, keys, analysed, result_rows, skipped, n_runs, notes, conf_level)
+
+
+def _non_finite(values: list[Any]) -> list[tuple[int, float]]:
+    """(run id, value) of the values that are numbers but not finite (inf, nan)."""
+    return [(rid, float(v)) for rid, v in enumerate(values) if v is not None and not math.isfinite(float(v))]
+
+
+def _runs_named(bad: list[tuple[int, float]], limit: int = 3) -> str:
+    """``run 3: inf, run 7: -inf`` (the first ``limit``, then ``...``)."""
+    text = ", ".join(f"run {rid}: {v!r}" for rid, v in bad[:limit])
+    return text + (", ..." if len(bad) > limit else "")
 
 
 def _why_null(metric: str) -> str:

@@ -39,7 +39,7 @@ import numpy as np
 
 from .. import keypath
 from .._extras import need
-from .._util import fmt_value, is_number, nesting_depth, suggest, type_name
+from .._util import a_type, fmt_value, is_number, nesting_depth, suggest
 from ..config import Scenario
 from ..errors import ConfigError, SweepError, SweepInterrupted
 from .ledger import PLAN_DEFAULTS, TIMESERIES_DIR, plan_record
@@ -477,7 +477,7 @@ def _parse_base(value: Any, base_dir: str) -> tuple[Scenario, str]:
         raise _bad(
             "base",
             value,
-            f"is a {type_name(value)}, expected a string",
+            f"is {a_type(value)}, expected a string",
             '"paper" or a path to a scenario TOML file',
         )
     p = value if os.path.isabs(value) else os.path.join(base_dir, value)
@@ -501,7 +501,8 @@ def _parse_base(value: Any, base_dir: str) -> tuple[Scenario, str]:
             f"allowed: at most {MAX_DEPTH} levels (a scenario needs 4)",
         )
     try:
-        return Scenario.from_dict(data, base_dir=os.path.dirname(os.path.abspath(p))), value
+        # file=True: a base file that leaves out the carrier warns as `deploydyn run` does (the CLI says it)
+        return Scenario.from_dict(data, base_dir=os.path.dirname(os.path.abspath(p)), file=True), value
     except ConfigError as e:
         raise SweepError("base", message=f"{where}: {e.message}") from None
 
@@ -588,7 +589,7 @@ def _parse_param(raw_key: Any, spec: Any, base: Scenario, mode: str, known: Sequ
         raise _bad(
             where,
             raw_key,
-            f"is a {type_name(current)} key, which cannot be varied",
+            f"is {a_type(current)} key, which cannot be varied",
             "a number or a string key",
         )
     allowed_tables = (
@@ -602,7 +603,7 @@ def _parse_param(raw_key: Any, spec: Any, base: Scenario, mode: str, known: Sequ
     if sql_type == "TEXT":
         allowed_tables = '{ values = ["a", "b", ...] } (a string key)'
     if not isinstance(spec, Mapping):
-        raise _bad(where, spec, f"is a {type_name(spec)}, expected a table", allowed_tables)
+        raise _bad(where, spec, f"is {a_type(spec)}, expected a table", allowed_tables)
     given = [k for k in spec if k in _DISTS]
     for k in spec:
         if k not in _DISTS:
@@ -671,14 +672,14 @@ def _parse_param(raw_key: Any, spec: Any, base: Scenario, mode: str, known: Sequ
                 raise _bad(
                     f"{dwhere}[{i}]",
                     v,
-                    f"is a {type_name(v)}, expected a finite number",
+                    f"is {a_type(v)}, expected a finite number",
                     "finite numbers (a numeric key)",
                 )
             out_vals.append(float(v))
         else:
             if not isinstance(v, str):
                 raise _bad(
-                    f"{dwhere}[{i}]", v, f"is a {type_name(v)}, expected a string", "strings (a string key)"
+                    f"{dwhere}[{i}]", v, f"is {a_type(v)}, expected a string", "strings (a string key)"
                 )
             out_vals.append(v)
     return [Param(key, dist, tuple(out_vals), sql_type)]
@@ -711,7 +712,7 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
         raise _bad(
             "sampling",
             sampling,
-            "is missing" if sampling is None else f"is a {type_name(sampling)}, expected a table",
+            "is missing" if sampling is None else f"is {a_type(sampling)}, expected a table",
             '[sampling] with mode = "random" | "grid"',
         )
     for k in sampling:
@@ -775,7 +776,7 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
         raise _bad(
             "vary",
             vary,
-            "is missing or empty" if not vary else f"is a {type_name(vary)}, expected a table",
+            "is missing or empty" if not vary else f"is {a_type(vary)}, expected a table",
             '[vary] with at least one "table.key" = { ... } entry',
         )
     known = _scenario_keys(base) + [k for k in _scenario_keys(Scenario.paper()) if k.startswith("antenna.")]
@@ -824,7 +825,7 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
     metrics = data.get("metrics", {})
     if not isinstance(metrics, Mapping):
         raise _bad(
-            "metrics", metrics, f"is a {type_name(metrics)}, expected a table", ", ".join(_METRICS_KEYS)
+            "metrics", metrics, f"is {a_type(metrics)}, expected a table", ", ".join(_METRICS_KEYS)
         )
     for k in metrics:
         if k not in _METRICS_KEYS:
