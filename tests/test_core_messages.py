@@ -23,7 +23,7 @@ def test_a_body_inertia_says_zero_is_allowed() -> None:
 
 
 @pytest.mark.parametrize("key", ["spacecraft.name", "spacecraft.id"])
-@pytest.mark.parametrize("value", [" lead", "trail ", "\tboth "])
+@pytest.mark.parametrize("value", [" lead", "trail ", "  both  "])
 def test_names_with_outer_blanks_are_refused_not_trimmed_by_the_aem(key: str, value: str) -> None:
     with pytest.raises(dd.ConfigError, match="has leading or trailing blanks, which the CCSDS files do not keep"):
         dd.Scenario.paper().with_changes({key: value})

@@ -561,6 +561,14 @@ impl ScenarioSpec {
             if v.trim().is_empty() {
                 return Err(CoreError::config(key, fmt_str(v), "is empty", "a non-empty ASCII string"));
             }
+            if !v.chars().all(|c| c.is_ascii() && !c.is_ascii_control()) {
+                return Err(CoreError::config(
+                    key,
+                    fmt_str(v),
+                    "is not printable ASCII (the CCSDS AEM is ASCII)",
+                    "printable ASCII characters",
+                ));
+            }
             if v.trim() != v {
                 // CCSDS KVN values are trimmed by readers: the AEM would read back another name
                 return Err(CoreError::config(
@@ -568,14 +576,6 @@ impl ScenarioSpec {
                     fmt_str(v),
                     "has leading or trailing blanks, which the CCSDS files do not keep",
                     "a non-empty ASCII string without leading or trailing blanks",
-                ));
-            }
-            if !v.chars().all(|c| c.is_ascii() && !c.is_ascii_control()) {
-                return Err(CoreError::config(
-                    key,
-                    fmt_str(v),
-                    "is not printable ASCII (the CCSDS AEM is ASCII)",
-                    "printable ASCII characters",
                 ));
             }
         }

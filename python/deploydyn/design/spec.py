@@ -534,7 +534,7 @@ def _parse(data: Mapping[str, Any], *, text: str, sha: str, base_dir: str, path:
             raise _bad("objective.window_s", window, "has no effect without objective.target_krylov_deg",
                        "target_krylov_deg = [roll, pitch, yaw] with it, or no window_s")
         if not is_number(window):
-            raise _bad("objective.window_s", window, f"is a {type_name(window)}, expected a number",
+            raise _bad("objective.window_s", window, f"is {a_type(window)}, expected a number",
                        "a window in s, 0 < window_s <= simulation.t_end_s")
         try:
             base = base.with_changes({"output.target_window_s": float(window)})
