@@ -69,3 +69,25 @@ def run_cli(*args: str, timeout: float = 120, cwd: str | os.PathLike[str] | None
 def debris(parent: Path) -> list[str]:
     """Temporary directories left next to an output directory."""
     return sorted(p.name for p in parent.iterdir() if ".tmp-" in p.name or ".old-" in p.name)
+
+
+#: The 2 kg panel hinged on the paper carrier that the design, message and integrity tests share
+#: (`[[bodies]]` only: callers add the carrier, the law and the grid with :func:`hinge_base_toml`).
+HINGE_PANEL_TOML = """\
+[[bodies]]
+name = "panel"
+kind = "hinge"
+mass_kg = 2.0
+inertia_kgm2 = [0.05, 0.02, 0.07]
+cm_m = [0.3, 0.0, 0.25]
+hinge_point_m = [0.25, 0.0, 0.25]
+hinge_axis = [0.0, 1.0, 0.0]
+angle_deg = 90.0
+"""
+
+
+def hinge_base_toml(law: str, simulation: str, *, paper_carrier: bool = True) -> str:
+    """A scenario file of :data:`HINGE_PANEL_TOML` with the ``[bodies.law]`` and ``[simulation]``
+    lines given; ``paper_carrier`` writes ``[spacecraft] from = "paper"`` (the explicit choice)."""
+    carrier = '[spacecraft]\nfrom = "paper"\n' if paper_carrier else ""
+    return f"{carrier}{HINGE_PANEL_TOML}[bodies.law]\n{law.strip()}\n[simulation]\n{simulation.strip()}\n"

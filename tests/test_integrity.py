@@ -22,7 +22,7 @@ from pathlib import Path
 
 import deploydyn as dd
 import pytest
-from conftest import run_cli
+from conftest import hinge_base_toml, run_cli
 from deploydyn._output import OWN_FILES, OutputRefused, check_output_file, write_atomic
 from deploydyn.config import ConfigError, input_fingerprint
 from deploydyn.design import design
@@ -359,27 +359,10 @@ def test_a_sweep_over_table_files_resolves_and_hashes_them(tmp_path: Path, monke
 
 
 def _hinge_base(d: Path, law: str) -> None:
-    (d / "base.toml").write_text(
-        f"""[spacecraft]
-from = "paper"
-[[bodies]]
-name = "panel"
-kind = "hinge"
-mass_kg = 2.0
-inertia_kgm2 = [0.05, 0.02, 0.07]
-cm_m = [0.3, 0.0, 0.25]
-hinge_point_m = [0.25, 0.0, 0.25]
-hinge_axis = [0.0, 1.0, 0.0]
-angle_deg = 90.0
-[bodies.law]
-{law}
-[simulation]
-t_end_s = 10.0
+    (d / "base.toml").write_text(hinge_base_toml(law, """t_end_s = 10.0
 output_step_s = 0.5
 method = "dop853"
-rtol = 1e-8
-"""
-    )
+rtol = 1e-8"""))
 
 
 DESIGN = """\

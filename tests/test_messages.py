@@ -17,30 +17,20 @@ from typing import Any
 import deploydyn as dd
 import numpy as np
 import pytest
-from conftest import FAST
+from conftest import FAST, hinge_base_toml
 from deploydyn._util import a_type, one_line, short_repr
 from deploydyn.cli import main
 
-HINGE = """\
-[[bodies]]
-name = "panel"
-kind = "hinge"
-mass_kg = 2.0
-inertia_kgm2 = [0.05, 0.02, 0.07]
-cm_m = [0.3, 0.0, 0.25]
-hinge_point_m = [0.25, 0.0, 0.25]
-hinge_axis = [0.0, 1.0, 0.0]
-angle_deg = 90.0
-[bodies.law]
-start_s = 0.2
+HINGE = hinge_base_toml(
+    """start_s = 0.2
 duration_s = 1.0
-ramp_s = 0.2
-[simulation]
-method = "dop853"
+ramp_s = 0.2""",
+    """method = "dop853"
 rtol = 1e-6
 t_end_s = 2.0
-output_step_s = 0.5
-"""
+output_step_s = 0.5""",
+    paper_carrier=False,
+)
 
 
 def _cli(*args: str) -> tuple[int, str, str]:

@@ -21,6 +21,8 @@ import threading
 import time
 from pathlib import Path
 
+from conftest import hinge_base_toml
+
 import deploydyn as dd
 import pytest
 from deploydyn.design import design
@@ -33,28 +35,15 @@ from deploydyn.sweeps.ledger import LedgerIOError, SweepLock
 ROOT = Path(__file__).resolve().parents[2]
 EX = ROOT / "examples"
 
-HINGE = """\
-[spacecraft]
-from = "paper"
-[[bodies]]
-name = "panel"
-kind = "hinge"
-mass_kg = 2.0
-inertia_kgm2 = [0.05, 0.02, 0.07]
-cm_m = [0.3, 0.0, 0.25]
-hinge_point_m = [0.25, 0.0, 0.25]
-hinge_axis = [0.0, 1.0, 0.0]
-angle_deg = 90.0
-[bodies.law]
-start_s = 1.0
+HINGE = hinge_base_toml(
+    """start_s = 1.0
 duration_s = 4.0
-ramp_s = 1.0
-[simulation]
-method = "dop853"
+ramp_s = 1.0""",
+    """method = "dop853"
 rtol = 1e-8
 t_end_s = 10.0
-output_step_s = 0.5
-"""
+output_step_s = 0.5""",
+)
 
 
 def _hinge(tmp: Path, budget: int = 6, objective: str = '"max_omega_rad_s"', extra: str = "",

@@ -16,32 +16,24 @@ from contextlib import redirect_stderr
 from pathlib import Path
 from typing import Any
 
+from conftest import hinge_base_toml
+
 import deploydyn as dd
 import pytest
 from deploydyn.cli import main
 from deploydyn.design import design
 from deploydyn.design import search
 
-BASE = """\
-[[bodies]]
-name = "panel"
-kind = "hinge"
-mass_kg = 2.0
-inertia_kgm2 = [0.05, 0.02, 0.07]
-cm_m = [0.3, 0.0, 0.25]
-hinge_point_m = [0.25, 0.0, 0.25]
-hinge_axis = [0.0, 1.0, 0.0]
-angle_deg = 90.0
-[bodies.law]
-start_s = 0.2
+BASE = hinge_base_toml(
+    """start_s = 0.2
 duration_s = 1.0
-ramp_s = 0.2
-[simulation]
-method = "dop853"
+ramp_s = 0.2""",
+    """method = "dop853"
 rtol = 1e-6
 t_end_s = 2.0
-output_step_s = 0.5
-"""
+output_step_s = 0.5""",
+    paper_carrier=False,
+)
 
 N = 23  # dispersions per candidate (not a multiple of the chunk: chunks split candidates)
 POP = 4
