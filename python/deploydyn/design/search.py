@@ -428,17 +428,7 @@ def _field(summary: Mapping[str, Any], name: str) -> Any:
 
 def _metric(summary: Mapping[str, Any], name: str) -> float:
     """The numeric field ``name`` (``final.krylov_deg[1]``, ``turn_deg[0]``) of a summary."""
-    v: Any = summary
-    try:
-        for part in name.split("."):
-            m = _SEG.fullmatch(part)
-            if m is None:
-                raise KeyError(name)
-            v = v[m.group(1)]
-            for i in re.findall(r"\[(\d+)\]", m.group(2)):
-                v = v[int(i)]
-    except (KeyError, IndexError, TypeError):
-        raise KeyError(name) from None
+    v = _field(summary, name)
     if isinstance(v, bool):
         return float(v)
     if v is None:
