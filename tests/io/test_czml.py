@@ -115,3 +115,16 @@ def test_cli(result: dd.Result, tmp_path: Path) -> None:
             and p.stderr.startswith("deploydyn: error: ")
             and msg in p.stderr
         )
+
+
+def test_the_description_names_what_the_run_carries(result: dd.Result, tmp_path: Path) -> None:
+    """Issue 20, section 2: the CZML's carrier description names the run's bodies (not 'a ring
+    antenna' for every run), as the AEM and OEM comments do."""
+    p = tmp_path / "a.czml"
+    czml.write_czml(result, p)
+    craft = [pk for pk in json.loads(p.read_text()) if pk.get("id") != "document"][0]
+    assert "while the ring antenna antenna deploys" in craft["description"], craft["description"]
+    rigid = dd.simulate(dd.Scenario.paper().with_changes({"antenna": None, "simulation.t_end_s": 10.0}))
+    czml.write_czml(rigid, tmp_path / "b.czml")
+    craft = [pk for pk in json.loads((tmp_path / "b.czml").read_text()) if pk.get("id") != "document"][0]
+    assert "with no carried body (fixed geometry)" in craft["description"]

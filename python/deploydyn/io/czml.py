@@ -40,6 +40,7 @@ from .aem import (
     DEFAULT_OBJECT_ID,
     DEFAULT_OBJECT_NAME,
     _utc_naive,
+    _words,
     inertial_attitude,
 )
 from .oem import orbit_states, select_rows
@@ -244,8 +245,8 @@ def czml_document(
         id=entity_id,
         name=name,
         description=(
-            "Carrier body B of a deploydyn run: position on the scenario's circular orbit (INERTIAL = "
-            "the simulation's frame N, taken as EME2000), orientation body → Earth-fixed."
+            f"Carrier body B of a deploydyn run {_words(result)}: position on the scenario's circular orbit "
+            "(INERTIAL = the simulation's frame N, taken as EME2000), orientation body → Earth-fixed."
         ),
         availability=TimeInterval(start=start, end=stop),
         position=Position(
